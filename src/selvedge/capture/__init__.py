@@ -1,0 +1,1 @@
+"""Photometric stereo: lights, capture folders, solvers, integration, quality."""

@@ -1,0 +1,234 @@
+"""Image files: probe dimensions before decoding, decode keeping 16 bits, encode.
+
+PNG and JPEG go through OpenCV (it keeps 16-bit PNGs, unlike Pillow); TIFF
+through tifffile (it keeps float and 16-bit samples).  Arrays are always RGB
+order here; OpenCV's BGR never leaks out of this module.
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+import tifffile
+
+from selvedge.errors import InputError
+
+cv2.setLogLevel(0)  # silence OpenCV's own stderr lines; failures are reported by us
+
+#: Refuse images larger than this many pixels unless the caller says otherwise.
+DEFAULT_MAX_PIXELS = 100_000_000
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+IMAGE_SUFFIXES = {".png": "png", ".jpg": "jpeg", ".jpeg": "jpeg", ".tif": "tiff", ".tiff": "tiff"}
+
+
+@dataclass(frozen=True)
+class ImageInfo:
+    """What a file's header says, read without decoding the pixels."""
+
+    width: int
+    height: int
+    channels: int
+    bit_depth: int
+    format: str
+
+    @property
+    def pixels(self) -> int:
+        return self.width * self.height
+
+
+def _sniff_format(head: bytes) -> str | None:
+    if head.startswith(PNG_SIGNATURE):
+        return "png"
+    if head.startswith(b"\xff\xd8"):
+        return "jpeg"
+    if head[:4] in (b"II*\x00", b"MM\x00*", b"II+\x00", b"MM\x00+"):
+        return "tiff"
+    return None
+
+
+def _probe_png(data: bytes, path: Path) -> ImageInfo:
+    if len(data) < 33 or data[12:16] != b"IHDR":
+        raise InputError(f"{path}: not a valid PNG (no IHDR header); re-export the image")
+    width, height, depth, colour = struct.unpack(">IIBB", data[16:26])
+    channels = {0: 1, 2: 3, 3: 3, 4: 2, 6: 4}.get(colour)
+    if channels is None:
+        raise InputError(f"{path}: PNG colour type {colour} is not valid")
+    if not data.rstrip(b"\x00").endswith(b"IEND\xaeB`\x82"):
+        raise InputError(f"{path}: PNG is truncated (no IEND chunk); copy the file again")
+    return ImageInfo(width, height, channels, depth if colour != 3 else 8, "png")
+
+
+def _probe_jpeg(data: bytes, path: Path) -> ImageInfo:
+    pos = 2
+    sof = {0xC0, 0xC1, 0xC2, 0xC3, 0xC5, 0xC6, 0xC7, 0xC9, 0xCA, 0xCB, 0xCD, 0xCE, 0xCF}
+    while pos + 4 <= len(data):
+        if data[pos] != 0xFF:
+            raise InputError(f"{path}: JPEG structure is damaged; re-export the image")
+        marker = data[pos + 1]
+        if marker == 0xFF:  # fill byte
+            pos += 1
+            continue
+        if marker in (0xD8, 0x01) or 0xD0 <= marker <= 0xD7:
+            pos += 2
+            continue
+        (length,) = struct.unpack(">H", data[pos + 2 : pos + 4])
+        if marker in sof:
+            if pos + 10 > len(data):
+                break
+            depth, height, width, channels = struct.unpack(">BHHB", data[pos + 4 : pos + 10])
+            if not data.rstrip(b"\x00").endswith(b"\xff\xd9"):
+                raise InputError(f"{path}: JPEG is truncated (no end marker); copy the file again")
+            return ImageInfo(width, height, channels, depth, "jpeg")
+        pos += 2 + length
+    raise InputError(f"{path}: JPEG has no frame header; re-export the image")
+
+
+def _probe_tiff(path: Path) -> ImageInfo:
+    try:
+        with tifffile.TiffFile(path) as tif:
+            page = tif.pages.first
+            shape = page.shape
+            dtype = np.dtype(page.dtype)
+    except Exception as exc:  # tifffile raises several types for damaged files
+        raise InputError(f"{path}: unreadable TIFF ({exc}); re-export the image") from None
+    if len(shape) == 2:
+        height, width, channels = shape[0], shape[1], 1
+    elif len(shape) == 3 and shape[-1] in (1, 2, 3, 4):
+        height, width, channels = shape
+    else:
+        raise InputError(f"{path}: TIFF of shape {shape} is not a single grey or RGB image")
+    return ImageInfo(width, height, channels, dtype.itemsize * 8, "tiff")
+
+
+def probe_image(path: Path) -> ImageInfo:
+    """Read an image's size and depth from its header, without decoding it.
+
+    Also checks that PNG and JPEG files end where they should, so a truncated
+    copy is caught before the decoder runs.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: file not found")
+    try:
+        with open(path, "rb") as handle:
+            head = handle.read(64)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot be read ({exc.strerror})") from None
+    kind = _sniff_format(head)
+    if kind is None:
+        raise InputError(f"{path}: not a PNG, JPEG or TIFF image")
+    if kind == "tiff":
+        return _probe_tiff(path)
+    data = path.read_bytes()
+    return _probe_png(data, path) if kind == "png" else _probe_jpeg(data, path)
+
+
+def read_image(path: Path, *, max_pixels: int | None = DEFAULT_MAX_PIXELS) -> np.ndarray:
+    """Decode an image file to an array in RGB order, keeping its sample type.
+
+    Parameters
+    ----------
+    path : Path
+        PNG, JPEG or TIFF; grey or RGB (an alpha channel is dropped); 8 or 16
+        bit, or float TIFF.
+    max_pixels : int, optional
+        Refuse images with more pixels, checked from the header before decoding.
+
+    Returns
+    -------
+    image : ndarray, shape (H, W) or (H, W, 3)
+        ``uint8``, ``uint16`` or ``float32``.
+    """
+    path = Path(path)
+    info = probe_image(path)
+    if max_pixels is not None and info.pixels > max_pixels:
+        raise InputError(
+            f"{path}: {info.width}x{info.height} has {info.pixels:,} pixels, over the limit of "
+            f"{max_pixels:,}; downscale it or raise --max-pixels"
+        )
+    if info.format == "tiff":
+        try:
+            image = tifffile.imread(path)
+        except Exception as exc:
+            raise InputError(f"{path}: unreadable TIFF ({exc}); re-export the image") from None
+        if image.ndim == 3 and image.shape[-1] == 1:
+            image = image[..., 0]
+        if image.ndim == 3 and image.shape[-1] in (2, 4):
+            image = image[..., : image.shape[-1] - 1]
+            if image.shape[-1] == 1:
+                image = image[..., 0]
+        if image.dtype.kind == "f":
+            image = image.astype(np.float32, copy=False)
+        elif image.dtype not in (np.uint8, np.uint16):
+            raise InputError(f"{path}: TIFF samples of type {image.dtype} are not supported; use 8/16-bit or float")
+        return np.ascontiguousarray(image)
+    image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if image is None:
+        raise InputError(f"{path}: the image data is damaged and cannot be decoded")
+    if image.ndim == 3:
+        if image.shape[2] == 4:
+            image = cv2.cvtColor(image, cv2.COLOR_BGRA2RGB)
+        elif image.shape[2] == 3:
+            image = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+        elif image.shape[2] == 2:
+            image = np.ascontiguousarray(image[..., 0])
+    return image
+
+
+def full_scale(dtype: np.dtype) -> float:
+    """The code value that means 1.0 for an image sample type (1.0 for floats)."""
+    dtype = np.dtype(dtype)
+    if dtype == np.uint8:
+        return 255.0
+    if dtype == np.uint16:
+        return 65535.0
+    return 1.0
+
+
+def write_png(path: Path, image: np.ndarray, *, compression: int | None = None) -> None:
+    """Encode an 8- or 16-bit grey, RGB or RGBA array (RGB order) as PNG.
+
+    ``compression`` None keeps OpenCV's default setting.
+    """
+    if image.dtype not in (np.uint8, np.uint16):
+        raise ValueError(f"PNG needs uint8 or uint16 samples, got {image.dtype}; convert first")
+    if image.ndim == 3:
+        code = {3: cv2.COLOR_RGB2BGR, 4: cv2.COLOR_RGBA2BGRA}.get(image.shape[2])
+        if code is None:
+            raise ValueError(f"PNG needs 1, 3 or 4 channels, got shape {image.shape}")
+        image = cv2.cvtColor(image, code)
+    params = [] if compression is None else [cv2.IMWRITE_PNG_COMPRESSION, int(compression)]
+    ok, encoded = cv2.imencode(".png", image, params)
+    if not ok:
+        raise OSError(f"{path}: PNG encoding failed")
+    Path(path).write_bytes(encoded.tobytes())
+
+
+def encode_png(image: np.ndarray) -> bytes:
+    """PNG bytes of an 8/16-bit grey or RGB(A) array in RGB order (for embedding)."""
+    if image.ndim == 3:
+        image = cv2.cvtColor(image, cv2.COLOR_RGB2BGR if image.shape[2] == 3 else cv2.COLOR_RGBA2BGRA)
+    ok, encoded = cv2.imencode(".png", image)
+    if not ok:
+        raise OSError("PNG encoding failed")
+    return encoded.tobytes()
+
+
+def write_tiff(path: Path, image: np.ndarray) -> None:
+    """Write a float32 (or integer) array as an uncompressed TIFF."""
+    tifffile.imwrite(path, np.ascontiguousarray(image), photometric="minisblack" if image.ndim == 2 else "rgb")
+
+
+def read_tiff(path: Path) -> np.ndarray:
+    """Read a TIFF written by :func:`write_tiff` (any TIFF tifffile understands)."""
+    try:
+        return tifffile.imread(Path(path))
+    except FileNotFoundError:
+        raise InputError(f"{path}: file not found") from None
+    except Exception as exc:
+        raise InputError(f"{path}: unreadable TIFF ({exc})") from None
