@@ -38,6 +38,10 @@ def atomic_directory(destination: Path, *, overwrite: bool = False) -> Iterator[
     staging = Path(
         tempfile.mkdtemp(prefix=f".{destination.name}.", suffix=".tmp", dir=destination.parent)
     )
+    # mkdtemp makes the folder private; the result should get the usual permissions.
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(staging, 0o777 & ~umask)
     try:
         yield staging
         if destination.exists():
@@ -62,6 +66,9 @@ def atomic_file(destination: Path) -> Iterator[Path]:
     )
     os.close(fd)
     staging = Path(name)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(staging, 0o666 & ~umask)
     try:
         yield staging
         os.replace(staging, destination)

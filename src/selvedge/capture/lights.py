@@ -24,6 +24,7 @@ def direction_from_tilt_slant(tilt: np.ndarray | float, slant: np.ndarray | floa
     """
     tau = np.radians(np.asarray(tilt, dtype=np.float64))
     sigma = np.radians(np.asarray(slant, dtype=np.float64))
+    tau, sigma = np.broadcast_arrays(tau, sigma)
     return np.stack(
         [np.cos(tau) * np.sin(sigma), np.sin(tau) * np.sin(sigma), np.cos(sigma)], axis=-1
     )

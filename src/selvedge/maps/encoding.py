@@ -40,9 +40,9 @@ def decode_lut(dtype: np.dtype, *, srgb: bool = False) -> np.ndarray | None:
 
 
 def quantize(values: np.ndarray, dtype: np.dtype) -> np.ndarray:
-    """Round values in [0, 1] to the integer type ``dtype`` (clipping first)."""
+    """Round values in [0, 1] to the integer type ``dtype`` (clipping first; NaN becomes 0)."""
     top = np.iinfo(dtype).max
-    return np.rint(np.clip(values, 0.0, 1.0) * top).astype(dtype)
+    return np.rint(np.clip(np.nan_to_num(values, nan=0.0), 0.0, 1.0) * top).astype(dtype)
 
 
 def encode_normals(normals: np.ndarray, *, mask: np.ndarray | None = None, dtype=np.uint16) -> np.ndarray:

@@ -17,7 +17,8 @@ import tifffile
 
 from selvedge.errors import InputError
 
-cv2.setLogLevel(0)  # silence OpenCV's own stderr lines; failures are reported by us
+# OpenCV logs its own decoder failures to stderr; we report them ourselves, in one line.
+cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
 
 #: Refuse images larger than this many pixels unless the caller says otherwise.
 DEFAULT_MAX_PIXELS = 100_000_000

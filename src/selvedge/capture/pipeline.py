@@ -1,0 +1,474 @@
+"""The capture job: a capture folder in, the map set of the output contract out.
+
+This is the one module of ``capture`` that touches files: it reads the folder
+(:mod:`selvedge.capture.formats`), decodes the photographs once into a stack
+kept at its native sample type, solves photometric stereo in row tiles (so
+float copies never exist for the whole stack), integrates the gradients and
+writes the maps into a temporary folder that is renamed into place only when
+everything is written.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from selvedge import __version__
+from selvedge.capture import integration, planning, quality, report, solvers
+from selvedge.capture.formats import CaptureSpec, read_capture_folder
+from selvedge.capture.lights import tilt_slant_from_direction, validate_lights
+from selvedge.errors import InputError
+from selvedge.files import atomic_directory
+from selvedge.maps import encoding
+from selvedge.maps.io import DEFAULT_MAX_PIXELS, encode_png, full_scale, probe_image, read_image, write_png, write_tiff
+
+METHODS = ("ls", "robust")
+#: Pixels solved per tile: small enough for the tile's float copies to stay in cache.
+TILE_PIXELS = 1 << 15
+#: Default fraction of full scale at which a sample counts as clipped.
+DEFAULT_SATURATION = 0.995
+#: The albedo is scaled so that this percentile of its brightest channel is white.
+WHITE_PERCENTILE = 99.0
+#: Longest side of the map previews embedded in report.html.
+PREVIEW_SIZE = 512
+
+Progress = Callable[[str, int, int], None]
+
+
+@dataclass
+class CaptureResult:
+    """Where the maps went and the run's record (the content of capture.json)."""
+
+    output: Path
+    record: dict[str, Any]
+    warnings: list[str] = field(default_factory=list)
+
+
+def _no_progress(stage: str, done: int, total: int) -> None:
+    return None
+
+
+def _workers() -> int:
+    return max(1, min(4, os.cpu_count() or 1))
+
+
+def _check_sizes(spec: CaptureSpec, *, max_pixels: int | None) -> tuple[int, int, int, np.dtype]:
+    infos = [probe_image(path) for path in spec.images]
+    first = infos[0]
+    for path, info in zip(spec.images, infos):
+        if (info.width, info.height) != (first.width, first.height):
+            raise InputError(
+                f"{path.name} is {info.width}x{info.height} but {spec.images[0].name} is "
+                f"{first.width}x{first.height}; all images of a capture must have the same size"
+            )
+        if max_pixels is not None and info.pixels > max_pixels:
+            raise InputError(
+                f"{path.name}: {info.width}x{info.height} has {info.pixels:,} pixels, over the limit of "
+                f"{max_pixels:,}; downscale the images or raise --max-pixels"
+            )
+    return first.height, first.width, max(i.channels for i in infos), first
+
+
+def _load_stack(spec: CaptureSpec, height: int, width: int, *, max_pixels, progress: Progress) -> np.ndarray:
+    """Decode every image into one (K, H, W, C) array of the images' own sample type."""
+    K = len(spec.images)
+    stack: np.ndarray | None = None
+    channels = None
+    done = 0
+
+    def decode(path: Path) -> np.ndarray:
+        return read_image(path, max_pixels=max_pixels)
+
+    with ThreadPoolExecutor(_workers()) as pool:
+        for k, image in enumerate(pool.map(decode, spec.images)):
+            if image.shape[:2] != (height, width):
+                raise InputError(f"{spec.images[k].name}: decoded size differs from its header; re-export it")
+            if stack is None:
+                channels = 1 if image.ndim == 2 else image.shape[2]
+                stack = np.empty((K, height, width, channels), image.dtype)
+            elif image.dtype != stack.dtype:
+                raise InputError(
+                    f"{spec.images[k].name} has {image.dtype} samples but {spec.images[0].name} has "
+                    f"{stack.dtype}; give every image the same bit depth"
+                )
+            c = 1 if image.ndim == 2 else image.shape[2]
+            if c != channels:
+                raise InputError(
+                    f"{spec.images[k].name} has {c} channel(s) but {spec.images[0].name} has {channels}; "
+                    "give every image the same colour layout"
+                )
+            stack[k] = image.reshape(height, width, channels)
+            done += 1
+            progress("decode", done, K)
+    assert stack is not None
+    return stack
+
+
+def _load_mask(spec: CaptureSpec, height: int, width: int) -> np.ndarray | None:
+    if spec.mask is None:
+        return None
+    image = read_image(spec.mask, max_pixels=None)
+    if image.shape[:2] != (height, width):
+        raise InputError(
+            f"mask {spec.mask.name} is {image.shape[1]}x{image.shape[0]} but the images are {width}x{height}; "
+            "give a mask of the images' size"
+        )
+    mask = image > 0 if image.ndim == 2 else np.any(image > 0, axis=2)
+    if not mask.any():
+        raise InputError(f"mask {spec.mask.name} is empty; mark the sample with non-zero pixels")
+    return mask
+
+
+def _solve_tiles(
+    stack: np.ndarray,
+    lights: np.ndarray,
+    *,
+    mask: np.ndarray | None,
+    intensities: np.ndarray | None,
+    srgb: bool,
+    saturation: float,
+    method: str,
+    progress: Progress,
+) -> dict[str, np.ndarray]:
+    """Solve over row tiles of the stack; returns full-size per-pixel arrays."""
+    K, H, W, C = stack.shape
+    lut = encoding.decode_lut(stack.dtype, srgb=srgb)
+    top = full_scale(stack.dtype)
+    clip_code = saturation * top if stack.dtype.kind != "f" else np.inf
+    scale = None
+    if intensities is not None:
+        scale = (1.0 / intensities[:, :C] if C == 3 else 1.0 / intensities.mean(axis=1, keepdims=True)).astype(
+            np.float32
+        )[:, None, :]
+    out = {
+        "normals": np.full((H, W, 3), np.nan, np.float32),
+        "albedo": np.zeros((H, W, C), np.float32),
+        "residual": np.full((H, W), np.nan, np.float32),
+        "used": np.zeros((H, W), np.int32),
+        "shadowed": np.zeros((H, W), np.int32),
+        "highlight": np.zeros((H, W), np.int32),
+        "saturated": np.zeros((H, W), np.int32),
+        "gloss": np.zeros((H, W), np.float32),
+    }
+    rows = max(1, TILE_PIXELS // W)
+    starts = list(range(0, H, rows))
+    solve = solvers.solve_robust if method == "robust" else solvers.solve_least_squares
+
+    def work(r0: int) -> None:
+        r1 = min(H, r0 + rows)
+        raw = stack[:, r0:r1].reshape(K, (r1 - r0) * W, C)
+        select = None
+        if mask is not None:
+            select = np.flatnonzero(mask[r0:r1].ravel())
+            if select.size == 0:
+                return
+            raw = raw[:, select]
+        values = lut[raw] if lut is not None else raw.astype(np.float32)
+        if scale is not None:
+            values = values * scale
+        valid = raw < clip_code
+        solution = solve(values, lights, valid=None if valid.all() else valid)
+        for name in out:
+            target = out[name][r0:r1].reshape((r1 - r0) * W, *out[name].shape[2:])
+            source = getattr(solution, name)
+            if select is None:
+                target[...] = source
+            else:
+                target[select] = source
+
+    done = 0
+    with ThreadPoolExecutor(_workers()) as pool:
+        for _ in pool.map(work, starts):
+            done += 1
+            progress("solve", done, len(starts))
+    return out
+
+
+def _albedo_scale(albedo: np.ndarray, mask: np.ndarray | None) -> float:
+    brightest = albedo.max(axis=2)
+    values = brightest[mask] if mask is not None else brightest.ravel()
+    values = values[np.isfinite(values) & (values > 0)]
+    if values.size == 0:
+        return 1.0
+    white = float(np.percentile(values, WHITE_PERCENTILE))
+    return 1.0 / white if white > 0 else 1.0
+
+
+def _preview(image: np.ndarray) -> bytes:
+    """A downscaled copy (longest side PREVIEW_SIZE) as PNG bytes for the report."""
+    import cv2
+
+    h, w = image.shape[:2]
+    factor = PREVIEW_SIZE / max(h, w)
+    if factor < 1:
+        image = cv2.resize(image, (max(1, round(w * factor)), max(1, round(h * factor))), interpolation=cv2.INTER_AREA)
+    if image.dtype == np.uint16:
+        image = (image >> 8).astype(np.uint8)
+    return encode_png(image)
+
+
+def _finite_range(values: np.ndarray) -> list[float]:
+    finite = values[np.isfinite(values)]
+    return [float(finite.min()), float(finite.max())] if finite.size else [0.0, 0.0]
+
+
+def run_capture(
+    folder: Path,
+    output: Path,
+    *,
+    method: str | None = None,
+    integration_method: str | None = None,
+    max_pixels: int | None = DEFAULT_MAX_PIXELS,
+    overwrite: bool = False,
+    progress: Progress | None = None,
+) -> CaptureResult:
+    """Run photometric stereo on a capture folder and write the map set to ``output``.
+
+    Parameters
+    ----------
+    folder : Path
+        A capture folder (capture.toml, DiLiGenT or .lp layout).
+    output : Path
+        Output folder; written atomically (a failed run leaves nothing).
+    method : {"ls", "robust"}, optional
+        Solver; default ``robust`` for 4 or more images, ``ls`` for 3.
+    integration_method : {"fc", "dct", "masked"}, optional
+        Normal integration; default ``masked`` when the capture has a mask,
+        ``dct`` otherwise.
+    max_pixels : int, optional
+        Refuse images with more pixels (checked before decoding).
+    overwrite : bool
+        Replace an existing output folder.
+    progress : callable(stage, done, total), optional
+        Called as the work advances.
+    """
+    progress = progress or _no_progress
+    started = time.perf_counter()
+    folder = Path(folder)
+    output = Path(output)
+    if output.exists() and not overwrite and (not output.is_dir() or any(output.iterdir())):
+        raise InputError(f"{output} already exists; choose another output or pass --overwrite")
+    spec = read_capture_folder(folder)
+    warnings: list[str] = []
+    try:
+        lights = validate_lights(spec.directions, names=spec.names)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    K = len(lights)
+    if method is None:
+        method = "robust" if K >= 4 else "ls"
+    if method not in METHODS:
+        raise InputError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
+    if method == "robust" and K < 4:
+        raise InputError(f"the robust solver needs at least 4 images, this capture has {K}; use --method ls")
+    height, width, _, _ = _check_sizes(spec, max_pixels=max_pixels)
+    mask = _load_mask(spec, height, width)
+    if integration_method is None:
+        integration_method = "masked" if mask is not None else "dct"
+    if integration_method not in integration.METHODS:
+        raise InputError(
+            f"unknown integration method {integration_method!r}; use one of {', '.join(integration.METHODS)}"
+        )
+    assessment = planning.assess_layout(lights, names=spec.names)
+    warnings.extend(assessment.warnings)
+
+    stack = _load_stack(spec, height, width, max_pixels=max_pixels, progress=progress)
+    channels = stack.shape[3]
+    saturation = spec.saturation if spec.saturation is not None else DEFAULT_SATURATION
+    solved = _solve_tiles(
+        stack,
+        lights,
+        mask=mask,
+        intensities=spec.intensities,
+        srgb=spec.color_space == "srgb",
+        saturation=saturation,
+        method=method,
+        progress=progress,
+    )
+    bit_depth = int(stack.dtype.itemsize * 8)
+    del stack
+
+    region = mask if mask is not None else np.ones((height, width), bool)
+    normals = solved["normals"]
+    solved_px = region & np.isfinite(normals).all(axis=2)
+    unsolved = int(region.sum() - solved_px.sum())
+    if unsolved:
+        warnings.append(
+            f"{unsolved:,} pixel(s) had fewer than three usable images and no normal; "
+            "they are flat in the maps"
+        )
+        normals[region & ~solved_px] = (0.0, 0.0, 1.0)
+    stats = quality.summary_statistics(
+        residual=solved["residual"][region],
+        used=solved["used"][region],
+        shadowed=solved["shadowed"][region],
+        highlight=solved["highlight"][region],
+        saturated=solved["saturated"][region],
+        image_count=K,
+    )
+    if stats["saturated_fraction"] > 0:
+        warnings.append(
+            f"{stats['saturated_fraction']:.2%} of the observations are saturated (at or above "
+            f"{saturation:.3g} of full scale); they were treated as outliers. Lower the exposure to keep them"
+        )
+    if stats["residual_median"] > 0.1:
+        warnings.append(
+            f"median fit residual is {stats['residual_median']:.1%} of the albedo: the lights or the "
+            "images may not match (check the light file and the image order)"
+        )
+
+    progress("integrate", 0, 1)
+    p, q = integration.gradients_from_normals(normals, mask=mask)
+    height_map = integration.integrate_gradients(p, q, method=integration_method, mask=mask)
+    progress("integrate", 1, 1)
+    if mask is not None:
+        p = np.where(mask, p, np.nan).astype(np.float32)
+        q = np.where(mask, q, np.nan).astype(np.float32)
+
+    albedo = solved["albedo"]
+    if channels == 1:
+        albedo = np.repeat(albedo, 3, axis=2)
+    white_scale = _albedo_scale(albedo, mask)
+    albedo8 = encoding.quantize(encoding.linear_to_srgb(albedo * white_scale), np.uint8)
+    if mask is not None:
+        albedo8 = np.dstack([albedo8, mask.astype(np.uint8) * 255])
+        albedo8[~mask, :3] = 0
+    normal16 = encoding.encode_normals(normals, mask=mask)
+    height16, height_range = encoding.encode_height(height_map, mask=mask)
+    gloss8 = encoding.quantize(solved["gloss"] * white_scale, np.uint8)
+    confidence8 = encoding.quantize(
+        quality.confidence_channels(solved["residual"], solved["used"], K, mask=mask), np.uint8
+    )
+    if mask is not None:
+        gloss8[~mask] = 0
+
+    tilts, slants = tilt_slant_from_direction(lights)
+    pixel_size = spec.pixel_size_mm
+    record: dict[str, Any] = {
+        "selvedge_version": __version__,
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "input": {
+            "folder": str(folder.resolve()),
+            "format": spec.format,
+            "images": spec.names,
+            "bit_depth": bit_depth,
+            "channels": channels,
+            "color_space": spec.color_space,
+            "mask": spec.mask.name if spec.mask else None,
+            "saturation": saturation,
+        },
+        "metadata": spec.metadata,
+        "lights": [
+            {
+                "image": name,
+                "direction": [round(float(v), 9) for v in light],
+                "tilt_deg": round(float(t), 6),
+                "slant_deg": round(float(s), 6),
+                "intensity": None if spec.intensities is None else [float(v) for v in spec.intensities[k]],
+            }
+            for k, (name, light, t, s) in enumerate(zip(spec.names, lights, tilts, slants))
+        ],
+        "method": method,
+        "integration": integration_method,
+        "image_size": {"width": width, "height": height},
+        "pixel_size_mm": pixel_size,
+        "physical_size_mm": None
+        if pixel_size is None
+        else {"width": width * pixel_size, "height": height * pixel_size},
+        "maps": {
+            "albedo.png": {
+                "encoding": "sRGB 8-bit" + (" RGBA, alpha = mask" if mask is not None else " RGB"),
+                "scale": white_scale,
+                "note": f"linear albedo x scale, so the {WHITE_PERCENTILE:g}th percentile is white",
+            },
+            "normal.png": {"encoding": "16-bit RGB, v = (n + 1) / 2 * 65535, OpenGL (+Y)"},
+            "height.tif": {"encoding": "float32, pixel units, median 0", "range_px": list(height_range)},
+            "height.png": {
+                "encoding": "16-bit; 0 outside the mask, 1..65535 spans range_px linearly",
+                "range_px": list(height_range),
+                "range_mm": None if pixel_size is None else [v * pixel_size for v in height_range],
+            },
+            "p.tif": {"encoding": "float32, dz/dx (x right), pixel units", "range": _finite_range(p)},
+            "q.tif": {"encoding": "float32, dz/dy (y up), pixel units", "range": _finite_range(q)},
+            "gloss.png": {
+                "encoding": "8-bit; discounted highlight above the diffuse fit, x albedo scale (255 = white)",
+                "scale": white_scale,
+            },
+            "confidence.png": {
+                "encoding": "8-bit RGB; R fit quality (1 - residual/0.2), G fraction of images used, "
+                "B overall confidence"
+            },
+        },
+        "statistics": stats,
+        "lights_assessment": {
+            "condition_number": assessment.condition_number,
+            "noise_amplification": assessment.noise_amplification,
+            "ideal_noise_amplification": assessment.ideal_amplification,
+            "efficiency": assessment.efficiency,
+        },
+        "warnings": warnings,
+        "environment": {"python": platform.python_version(), "machine": platform.machine()},
+    }
+
+    progress("write", 0, 1)
+    with atomic_directory(output, overwrite=overwrite) as staging:
+        jobs: list[tuple[Callable, tuple]] = [
+            (write_png, (staging / "albedo.png", albedo8)),
+            (write_png, (staging / "normal.png", normal16)),
+            (write_png, (staging / "height.png", height16)),
+            (write_png, (staging / "gloss.png", gloss8)),
+            (write_png, (staging / "confidence.png", confidence8)),
+            (write_tiff, (staging / "height.tif", height_map)),
+            (write_tiff, (staging / "p.tif", p)),
+            (write_tiff, (staging / "q.tif", q)),
+        ]
+        with ThreadPoolExecutor(_workers()) as pool:
+            for future in [pool.submit(fn, *args) for fn, args in jobs]:
+                future.result()
+        record["elapsed_s"] = round(time.perf_counter() - started, 3)
+        previews = {
+            "albedo": _preview(albedo8),
+            "normal": _preview(normal16),
+            "height": _preview(height16),
+            "gloss": _preview(gloss8),
+            "confidence": _preview(confidence8),
+        }
+        html = report.render_report(
+            {
+                **record,
+                "input": record["input"]["folder"],
+                "format": spec.format,
+                "date": record["created"],
+                "image_size": [width, height],
+                "lights_assessment": assessment,
+                "light_names": spec.names,
+            },
+            images=previews,
+            lights=lights,
+            residual_histogram=quality.residual_histogram(solved["residual"][region]),
+            warnings=warnings,
+        )
+        (staging / "report.html").write_text(html, encoding="utf-8")
+        (staging / "capture.json").write_text(json.dumps(record, indent=2, allow_nan=False, default=_json_default), encoding="utf-8")
+    progress("write", 1, 1)
+    return CaptureResult(output=output, record=record, warnings=warnings)
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")

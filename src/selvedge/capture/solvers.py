@@ -1,0 +1,399 @@
+"""Photometric stereo solvers: least squares (Woodham) and a robust variant.
+
+Both work on observations flattened to pixels, ``(K, N, C)``: K images, N
+pixels, C colour channels, linear intensity already divided by each light's
+intensity.  They recover one unit normal per pixel and an albedo per
+channel, from the Lambertian model ``i_kc = ρ_c max(0, l_k · n)``.
+
+All per-pixel work is vectorised: the 3×3 normal equations of every pixel
+are assembled with matrix products over the light axis and solved in
+closed form (adjugate / determinant), never in a Python loop over pixels.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Observations with predicted shading l·n below this are treated as
+#: attached shadow: they carry no information about n in the linear model.
+ATTACHED_SHADOW = 0.02
+
+
+@dataclass(frozen=True)
+class StereoSolution:
+    """Per-pixel result of a photometric-stereo solve over N pixels.
+
+    Attributes
+    ----------
+    normals : ndarray, shape (N, 3)
+        Unit normals (x right, y up, z toward the camera); NaN where unsolved.
+    albedo : ndarray, shape (N, C)
+        Linear albedo per channel.
+    residual : ndarray, shape (N,)
+        RMS of the model residual over the observations used, relative to the
+        pixel's mean albedo (so it is comparable between dark and light yarns).
+    used : ndarray, shape (N,)
+        Number of images whose observation was used (all channels counted as one).
+    shadowed, highlight, saturated : ndarray, shape (N,)
+        Number of images discounted per pixel as shadowed (too dark for the
+        model), highlight (too bright: specular), or clipped by the sensor.
+    gloss : ndarray, shape (N,)
+        Strength of the brightest discounted highlight above the Lambertian
+        prediction, in the same linear units as the observations (0 where none).
+    """
+
+    normals: np.ndarray
+    albedo: np.ndarray
+    residual: np.ndarray
+    used: np.ndarray
+    shadowed: np.ndarray
+    highlight: np.ndarray
+    saturated: np.ndarray
+    gloss: np.ndarray
+
+
+def _truncated_rms(cut: float) -> float:
+    """RMS of a unit normal variable truncated to |x| <= cut.
+
+    Dividing the RMS of the residuals kept by a cut at ``cut`` scales by this
+    keeps the scale estimate consistent, instead of shrinking each pass.
+    """
+    density = math.exp(-0.5 * cut * cut) / math.sqrt(2 * math.pi)
+    inside = math.erf(cut / math.sqrt(2))
+    return math.sqrt(max(1.0 - 2.0 * cut * density / inside, 1e-6))
+
+
+def _check(observations: np.ndarray, lights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    obs = np.asarray(observations)
+    if obs.ndim == 2:
+        obs = obs[..., None]
+    if obs.ndim != 3:
+        raise ValueError(
+            f"observations must have shape (K, N) or (K, N, C), got {obs.shape}; flatten the images first"
+        )
+    L = np.asarray(lights, dtype=np.float64)
+    if L.ndim != 2 or L.shape[1] != 3:
+        raise ValueError(f"lights must have shape (K, 3), got {L.shape}")
+    if L.shape[0] != obs.shape[0]:
+        raise ValueError(
+            f"{obs.shape[0]} images but {L.shape[0]} lights; give one light direction per image"
+        )
+    if L.shape[0] < 3:
+        raise ValueError(f"photometric stereo needs at least 3 images, got {L.shape[0]}")
+    return obs.astype(np.float32, copy=False), L
+
+
+def _outer_products(lights: np.ndarray) -> np.ndarray:
+    """(K, 6) products l_i l_j for the six entries of a symmetric 3×3 matrix."""
+    x, y, z = lights.T
+    return np.stack([x * x, y * y, z * z, x * y, x * z, y * z], axis=1).astype(np.float32)
+
+
+def _solve_symmetric(gram: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Solve N symmetric 3×3 systems given as (N, 6) entries [xx, yy, zz, xy, xz, yz].
+
+    Returns the (N, 3) solutions and the (N,) determinants relative to the
+    matrix scale (near 0: ill-conditioned pixel).
+    """
+    a, d, f, b, c, e = (gram[:, i].astype(np.float64) for i in range(6))
+    # adjugate of [[a b c] [b d e] [c e f]]
+    A = d * f - e * e
+    B = c * e - b * f
+    C = b * e - c * d
+    D = a * f - c * c
+    E = b * c - a * e
+    F = a * d - b * b
+    det = a * A + b * B + c * C
+    scale = (a + d + f) ** 3 / 27.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv_det = np.where(np.abs(det) > 1e-12 * np.maximum(scale, 1e-30), 1.0 / det, 0.0)
+    r0, r1, r2 = rhs[:, 0], rhs[:, 1], rhs[:, 2]
+    solution = np.stack(
+        [(A * r0 + B * r1 + C * r2), (B * r0 + D * r1 + E * r2), (C * r0 + E * r1 + F * r2)], axis=1
+    ) * inv_det[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        relative = np.where(scale > 0, det / scale, 0.0)
+    return solution, relative
+
+
+def _normalise(vectors: np.ndarray) -> np.ndarray:
+    length = np.linalg.norm(vectors, axis=1, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        unit = vectors / length
+    unit[~np.isfinite(unit).all(axis=1) | (length[:, 0] == 0)] = np.nan
+    return unit.astype(np.float32)
+
+
+def _weighted_normals(
+    obs: np.ndarray, weights: np.ndarray, albedo: np.ndarray, outer: np.ndarray, lights32: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Normals minimising Σ_kc w_kc (i_kc − ρ_c l_k·m)² for fixed albedo ρ, then unit length.
+
+    weights (K, N, C), albedo (N, C).  Returns normals (N, 3) and conditioning (N,).
+    """
+    w_rho2 = np.einsum("knc,nc->kn", weights, albedo * albedo, optimize=True)
+    w_rho_i = np.einsum("knc,nc->kn", weights * obs, albedo, optimize=True)
+    gram = w_rho2.T @ outer  # (N, 6)
+    rhs = w_rho_i.T @ lights32  # (N, 3)
+    m, conditioning = _solve_symmetric(gram, rhs)
+    return _normalise(m), conditioning
+
+
+def _albedo_for(obs: np.ndarray, weights: np.ndarray, shading: np.ndarray) -> np.ndarray:
+    """Per-channel least-squares albedo ρ_c = Σ w s i / Σ w s² for shading s = l·n (K, N)."""
+    num = np.einsum("knc,kn->nc", weights * obs, shading, optimize=True)
+    den = np.einsum("knc,kn->nc", weights, shading * shading, optimize=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(den > 0, num / den, 0.0).astype(np.float32)
+
+
+def _plane_albedo(planes: np.ndarray, weights: np.ndarray, shading: np.ndarray) -> np.ndarray:
+    """Per-channel albedo (C, N): ρ_c = Σ_k w s i_kc / Σ_k w s² for channel planes (C, K, N)."""
+    ws = weights * shading
+    den = (ws * shading).sum(axis=0)
+    num = np.stack([(ws * plane).sum(axis=0) for plane in planes])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(den > 0, num / den, 0.0).astype(np.float32)
+
+
+def _residual_rms(obs, weights, albedo, shading) -> np.ndarray:
+    predicted = shading[..., None] * albedo[None]
+    err = weights * (obs - predicted) ** 2
+    count = weights.sum(axis=(0, 2))
+    mean_albedo = np.maximum(albedo.mean(axis=1), 1e-6)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rms = np.sqrt(err.sum(axis=(0, 2)) / np.maximum(count, 1))
+    return (rms / mean_albedo).astype(np.float32)
+
+
+def solve_least_squares(
+    observations: np.ndarray, lights: np.ndarray, *, valid: np.ndarray | None = None
+) -> StereoSolution:
+    """Woodham's photometric stereo: exact inverse for 3 lights, least squares for more.
+
+    Per channel c the scaled normal is ``t_c = (LᵀL)⁻¹ Lᵀ i_c``; the pixel's
+    normal is the direction of ``Σ_c t_c`` (channels weighted by their
+    brightness) and each channel's albedo is the least-squares fit
+    ``ρ_c = (L n)·i_c / |L n|²`` along it.
+
+    Parameters
+    ----------
+    observations : ndarray, shape (K, N[, C])
+        Linear intensities, divided by each light's intensity.
+    lights : ndarray, shape (K, 3)
+        Unit vectors toward the lights.
+    valid : ndarray of bool, shape (K, N[, C]), optional
+        Observations to use (e.g. not saturated); all by default.  Pixels
+        left with fewer than three usable images are NaN.
+
+    Returns
+    -------
+    StereoSolution
+
+    References
+    ----------
+    R. J. Woodham, "Photometric method for determining surface orientation
+    from multiple images", Optical Engineering 19(1), 1980.
+    """
+    obs, L = _check(observations, lights)
+    K, N, C = obs.shape
+    zeros = np.zeros(N, np.int32)
+    if valid is not None:
+        valid = np.asarray(valid, bool).reshape(K, N, -1)
+        if valid.all():
+            valid = None
+    if valid is None:
+        # Everything follows from b_c = Lᵀ i_c (one BLAS product) and G = LᵀL:
+        # t_c = G⁻¹ b_c, ρ_c = n·b_c / nᵀGn, |i − ρLn|² = |i|² − 2ρ n·b + ρ² nᵀGn.
+        gram = L.T @ L
+        b = (L.T.astype(np.float32) @ obs.reshape(K, N * C)).reshape(3, N, C)
+        t = np.linalg.inv(gram).astype(np.float32) @ b.sum(axis=2)
+        normals = _normalise(t.T)
+        n = np.nan_to_num(normals)
+        nb = np.einsum("nj,jnc->nc", n, b, optimize=True)
+        ngn = np.einsum("nj,jk,nk->n", n, gram.astype(np.float32), n, optimize=True)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            albedo = np.where(ngn[:, None] > 0, nb / ngn[:, None], 0.0).astype(np.float32)
+        energy = np.einsum("knc,knc->nc", obs, obs, optimize=True)
+        sq = np.maximum(energy - 2 * albedo * nb + albedo * albedo * ngn[:, None], 0.0)
+        mean_albedo = np.maximum(albedo.mean(axis=1), 1e-6)
+        residual = (np.sqrt(sq.sum(axis=1) / (K * C)) / mean_albedo).astype(np.float32)
+        used = np.full(N, K, np.int32)
+        saturated = zeros
+    else:
+        valid = np.broadcast_to(valid, obs.shape)
+        # One weight per image and pixel: an observation is used only when all channels are.
+        image_ok = valid.all(axis=2).astype(np.float32)
+        lights32 = L.astype(np.float32)
+        gram = image_ok.T @ _outer_products(L)
+        rhs = (image_ok[..., None] * obs).sum(axis=2).T @ lights32
+        m, _ = _solve_symmetric(gram, rhs)
+        normals = _normalise(m)
+        used = image_ok.sum(axis=0).astype(np.int32)
+        normals[used < 3] = np.nan
+        weights = np.broadcast_to(image_ok[..., None], obs.shape).astype(np.float32)
+        shading = lights32 @ np.nan_to_num(normals).T  # (K, N)
+        albedo = _albedo_for(obs, weights, shading)
+        residual = _residual_rms(obs, weights, albedo, shading)
+        saturated = (K - used).astype(np.int32)
+    return StereoSolution(
+        normals=normals,
+        albedo=albedo,
+        residual=residual,
+        used=used,
+        shadowed=zeros.copy(),
+        highlight=zeros.copy(),
+        saturated=saturated,
+        gloss=np.zeros(N, np.float32),
+    )
+
+
+def solve_robust(
+    observations: np.ndarray,
+    lights: np.ndarray,
+    *,
+    valid: np.ndarray | None = None,
+    iterations: int = 3,
+    threshold: float = 1.5,
+    noise_floor: float = 0.004,
+    trim: float = 0.3,
+    bright_threshold: float | None = None,
+    min_shading: float = 0.1,
+) -> StereoSolution:
+    """Photometric stereo that discounts shadowed, saturated and specular observations.
+
+    The Lambertian model holds only for observations that are lit (l·n > 0),
+    not cast into shadow, not clipped by the sensor and free of specular
+    highlights.  Those that break it are outliers of a known sign: shadows
+    are darker than the model, highlights brighter.  The solver
+
+    1. starts from a trimmed estimate: per pixel, the darkest and brightest
+       ``trim`` fraction of the images (by total intensity) and any saturated
+       observation are left out, and least squares is solved on the rest;
+    2. iterates: predict ``ρ_c max(0, l·n)``, estimate the pixel's residual
+       scale robustly (median absolute residual of the used observations,
+       floored by ``noise_floor`` times the albedo), keep the observations whose
+       residual is within ``threshold`` scales and whose shading is clearly
+       positive, and re-solve the normal (jointly over channels, albedo fixed)
+       and the albedo (per channel, normal fixed).
+
+    Each observation is accepted or rejected per channel, so a defect in
+    one channel (e.g. an 8-bit value that wrapped around) does not cost the
+    other two.  Highlights that were discounted give the gloss strength.
+
+    Parameters
+    ----------
+    observations : ndarray, shape (K, N[, C])
+        Linear intensities divided by each light's intensity; K >= 4.
+    lights : ndarray, shape (K, 3)
+        Unit vectors toward the lights.
+    valid : ndarray of bool, shape (K, N[, C]), optional
+        False for observations known to be unusable (saturated).
+    iterations : int
+        Reweighting passes after the trimmed start.
+    threshold : float
+        Residuals beyond this many robust scales are outliers.
+    noise_floor : float
+        Least residual scale, as a fraction of the pixel's albedo.
+    trim : float
+        Fraction of darkest and of brightest images left out of the start.
+
+    Returns
+    -------
+    StereoSolution
+
+    References
+    ----------
+    A. Hertzmann's and others' outlier-rejection photometric stereo is
+    surveyed in B. Shi et al., "A benchmark dataset and evaluation for
+    non-Lambertian and uncalibrated photometric stereo", IEEE TPAMI 41(2),
+    2019 (the DiLiGenT benchmark); the per-pixel reweighting here follows
+    iteratively reweighted least squares (P. J. Huber, "Robust Statistics",
+    Wiley, 1981) with hard rejection of outliers by sign.
+    """
+    obs, L = _check(observations, lights)
+    K, N, C = obs.shape
+    if K < 4:
+        raise ValueError(
+            f"the robust solver needs at least 4 images to discount outliers, got {K}; use method 'ls'"
+        )
+    lights32 = L.astype(np.float32)
+    outer = _outer_products(L)
+    if valid is None:
+        usable = np.ones((K, N), bool)
+    else:
+        usable = np.broadcast_to(np.asarray(valid, bool).reshape(K, N, -1), obs.shape).all(axis=2)
+    # Channel planes (C, K, N): every reduction below runs over whole planes,
+    # not over a short innermost axis (which numpy does slowly).
+    planes = np.ascontiguousarray(np.moveaxis(obs, 2, 0))
+    # An image is accepted or rejected as a whole at each pixel (weights (K, N)):
+    # a defect in any channel rejects it, and the per-pixel work stays on
+    # (K, N) planes.
+    grey = planes.sum(axis=0)  # (K, N)
+
+    # 1. Trimmed start: rank images by total intensity per pixel.
+    order = np.argsort(np.where(usable, grey, -np.inf), axis=0)
+    ranks = np.empty_like(order)
+    np.put_along_axis(ranks, order, np.broadcast_to(np.arange(K)[:, None], (K, N)), axis=0)
+    n_usable = usable.sum(axis=0)
+    # Trim each end, but keep at least three images to start from.
+    n_trim = np.minimum(np.floor(trim * n_usable), np.maximum((n_usable - 3) // 2, 0)).astype(np.int64)
+    n_dark = (K - n_usable) + n_trim  # unusable ones sort first
+    weights = ((ranks >= n_dark) & (ranks < K - n_trim)).astype(np.float32)
+    m, _ = _solve_symmetric(weights.T @ outer, (weights * grey).T @ lights32)
+    normals = _normalise(m)
+    shading = lights32 @ np.nan_to_num(normals).T
+    albedo = _plane_albedo(planes, weights, shading)
+    correction = _truncated_rms(threshold)
+
+    for step in range(iterations + 1):
+        lit = shading > min_shading
+        positive = np.maximum(shading, 0.0)
+        # Residual of each image over channels, relative to the pixel's albedo.
+        square = np.zeros((K, N), np.float32)
+        signed = np.zeros((K, N), np.float32)
+        for c in range(C):
+            r = planes[c] - positive * albedo[c]
+            square += r * r
+            signed += r
+        rho2 = np.maximum((albedo * albedo).sum(axis=0), 1e-12)  # (N,)
+        error = np.sqrt(square / rho2)
+        accepted = weights > 0
+        count = np.maximum(accepted.sum(axis=0), 1)
+        scale = np.sqrt((error * error * weights).sum(axis=0) / count) / correction
+        scale = np.maximum(scale, noise_floor)
+        if step == iterations:
+            break
+        weights = (usable & lit & (error <= threshold * scale)).astype(np.float32)
+        y = planes[0] * albedo[0]
+        for c in range(1, C):
+            y += planes[c] * albedo[c]
+        gram = (weights.T @ outer) * rho2[:, None]
+        m, conditioning = _solve_symmetric(gram, (weights * y).T @ lights32)
+        candidate = _normalise(m)
+        ok = np.isfinite(candidate).all(axis=1) & (np.abs(conditioning) > 1e-6) & (weights.sum(axis=0) >= 3)
+        normals = np.where(ok[:, None], candidate, normals)
+        shading = lights32 @ np.nan_to_num(normals).T
+        albedo = _plane_albedo(planes, weights, shading)
+
+    used = weights > 0
+    n_used = used.sum(axis=0)
+    rejected = ~used & usable
+    bright = (signed > 0) & lit
+    highlight = rejected & bright
+    shadowed = rejected & ~bright
+    excess = np.where(highlight, signed / C, 0.0).max(axis=0)
+    rms = np.sqrt((error * error * weights).sum(axis=0) / np.maximum(n_used, 1) / C) * np.sqrt(rho2)
+    return StereoSolution(
+        normals=normals,
+        albedo=np.ascontiguousarray(albedo.T),
+        residual=(rms / np.maximum(albedo.mean(axis=0), 1e-6)).astype(np.float32),
+        used=n_used.astype(np.int32),
+        shadowed=shadowed.sum(axis=0).astype(np.int32),
+        highlight=highlight.sum(axis=0).astype(np.int32),
+        saturated=(~usable).sum(axis=0).astype(np.int32),
+        gloss=np.maximum(excess, 0.0).astype(np.float32),
+    )

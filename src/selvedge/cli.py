@@ -1,0 +1,368 @@
+"""The ``selvedge`` command: thin Typer commands over the library.
+
+User errors (bad files, bad options) end with one line on stderr and exit
+status 2; nothing is left half-written, because every command writes
+through :mod:`selvedge.files`.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated, Optional
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from selvedge.errors import InputError
+
+app = typer.Typer(
+    name="selvedge",
+    help="Selvedge: capture textile swatches with photometric stereo, catalogue and view them.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+lights_app = typer.Typer(help="Check and plan light layouts.", no_args_is_help=True, rich_markup_mode=None)
+app.add_typer(lights_app, name="lights")
+
+console = Console(stderr=True)
+out = Console()
+
+STAGES = {"decode": "Decoding images", "solve": "Solving normals", "integrate": "Integrating height", "write": "Writing maps"}
+
+
+class _RichProgress:
+    """Adapter from the library's progress callback to a Rich progress bar."""
+
+    def __init__(self, progress: Progress) -> None:
+        self.progress = progress
+        self.tasks: dict[str, int] = {}
+
+    def __call__(self, stage: str, done: int, total: int) -> None:
+        if stage not in self.tasks:
+            self.tasks[stage] = self.progress.add_task(STAGES.get(stage, stage), total=total)
+        self.progress.update(self.tasks[stage], completed=done, total=total)
+
+
+def _progress_bar() -> Progress:
+    return Progress(
+        TextColumn("{task.description:<20}"),
+        BarColumn(),
+        TaskProgressColumn(),
+        TimeElapsedColumn(),
+        console=console,
+        transient=False,
+        disable=not console.is_terminal,
+    )
+
+
+def fail(message: str) -> None:
+    """End the command with a user error: one line on stderr, exit status 2."""
+    sys.stderr.write(f"error: {message}\n")
+    raise SystemExit(2)
+
+
+@app.command()
+def capture(
+    folder: Annotated[Path, typer.Argument(help="Capture folder (capture.toml, DiLiGenT or .lp layout).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Output folder for the maps.")],
+    method: Annotated[
+        Optional[str], typer.Option(help="Solver: ls or robust (default robust for 4+ images, ls for 3).")
+    ] = None,
+    integration: Annotated[
+        Optional[str], typer.Option(help="Height integration: fc, dct or masked (default masked with a mask, else dct).")
+    ] = None,
+    max_pixels: Annotated[int, typer.Option(help="Refuse images with more pixels than this.")] = 100_000_000,
+    overwrite: Annotated[bool, typer.Option(help="Replace an existing output folder.")] = False,
+) -> None:
+    """Recover albedo, normal and height maps from photographs under known lights."""
+    from selvedge.capture.formats import detect_format
+    from selvedge.capture.pipeline import run_capture
+
+    console.print(f"Reading {folder} ({detect_format(folder)} layout)")
+    with _progress_bar() as bar:
+        result = run_capture(
+            folder,
+            output,
+            method=method,
+            integration_method=integration,
+            max_pixels=max_pixels,
+            overwrite=overwrite,
+            progress=_RichProgress(bar),
+        )
+    for warning in result.warnings:
+        console.print(f"[yellow]warning:[/] {warning}", markup=True, highlight=False, soft_wrap=True)
+    record = result.record
+    stats = record["statistics"]
+    out.print(
+        f"{record['method']} on {len(record['lights'])} images, {record['image_size']['width']}x"
+        f"{record['image_size']['height']}: median residual {stats['residual_median']:.2%}, "
+        f"{record['elapsed_s']:.2f} s"
+    )
+    out.print(f"maps:   {result.output}")
+    out.print(f"report: {result.output / 'report.html'}")
+
+
+@app.command()
+def integrate(
+    normal_map: Annotated[Path, typer.Argument(help="Normal map (OpenGL convention), e.g. normal.png.")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Height map to write (float32 TIFF).")],
+    mask: Annotated[Optional[Path], typer.Option(help="Mask image (non-zero = inside).")] = None,
+    method: Annotated[str, typer.Option(help="fc, dct or masked (default masked with --mask, else dct).")] = "",
+) -> None:
+    """Integrate a normal map into a height map (pixel units, median 0)."""
+    from selvedge.capture.integration import METHODS, gradients_from_normals, integrate_gradients
+    from selvedge.files import atomic_file
+    from selvedge.maps.encoding import decode_normals
+    from selvedge.maps.io import read_image, write_tiff
+
+    chosen = method or ("masked" if mask is not None else "dct")
+    if chosen not in METHODS:
+        fail(f"unknown method {chosen!r}; use one of {', '.join(METHODS)}")
+    if chosen == "masked" and mask is None:
+        fail("--method masked needs --mask")
+    if output.suffix.lower() not in (".tif", ".tiff"):
+        fail(f"{output}: the height map is written as float32 TIFF; name it .tif")
+    image = read_image(normal_map)
+    if image.ndim != 3:
+        fail(f"{normal_map}: a normal map must be an RGB image, this one is grey")
+    normals = decode_normals(image)
+    region = None
+    if mask is not None:
+        mask_image = read_image(mask)
+        region = (mask_image > 0) if mask_image.ndim == 2 else np.any(mask_image > 0, axis=2)
+        if region.shape != normals.shape[:2]:
+            fail(f"{mask}: mask is {region.shape[1]}x{region.shape[0]}, the normal map {normals.shape[1]}x{normals.shape[0]}")
+    region_valid = np.isfinite(normals).all(axis=2)
+    region = region_valid if region is None else (region & region_valid)
+    p, q = gradients_from_normals(np.nan_to_num(normals, nan=0.0), mask=region)
+    height = integrate_gradients(p, q, method=chosen, mask=None if chosen != "masked" and region.all() else region)
+    with atomic_file(output) as staging:
+        write_tiff(staging, height)
+    finite = height[np.isfinite(height)]
+    out.print(f"{chosen}: height {finite.min():.3f} .. {finite.max():.3f} px -> {output}")
+
+
+def _read_lights_file(path: Path) -> tuple[np.ndarray, list[str]]:
+    """Lights from a capture folder, capture.toml, light_directions.txt, .lp or plain 'x y z' rows."""
+    from selvedge.capture import formats
+
+    if path.is_dir():
+        spec = formats.read_capture_folder(path)
+        return spec.directions, spec.names
+    if not path.is_file():
+        raise InputError(f"{path}: file not found")
+    if path.name == "capture.toml":
+        spec = formats.read_capture_toml(path.parent)
+        return spec.directions, spec.names
+    if path.suffix.lower() == ".lp":
+        spec = formats.read_lp_file(path)
+        return spec.directions, spec.names
+    rows = formats.read_number_rows(path, 3)
+    return rows, [f"light {k + 1}" for k in range(len(rows))]
+
+
+def _assessment_table(assessment, title: str) -> Table:
+    table = Table(title=title, show_header=True, header_style="bold")
+    table.add_column("figure")
+    table.add_column("value", justify="right")
+    table.add_row("lights", str(assessment.count))
+    table.add_row("noise amplification", f"{assessment.noise_amplification:.4f}")
+    table.add_row("ideal for this count (3/sqrt K)", f"{assessment.ideal_amplification:.4f}")
+    table.add_row("efficiency", f"{assessment.efficiency:.1%}")
+    table.add_row("condition number", f"{assessment.condition_number:.3f}")
+    x, y, z = assessment.axis_noise
+    table.add_row("noise per axis x / y / z", f"{x:.3f} / {y:.3f} / {z:.3f}")
+    table.add_row("closest pair of lights", f"{assessment.min_separation:.1f}°")
+    return table
+
+
+@lights_app.command("check")
+def lights_check(
+    file: Annotated[Path, typer.Argument(help="Capture folder, capture.toml, light_directions.txt, .lp or 'x y z' rows.")],
+    json_output: Annotated[bool, typer.Option("--json", help="Print the assessment as JSON.")] = False,
+) -> None:
+    """Assess a light layout: noise amplification, condition number, warnings."""
+    from selvedge.capture.planning import assess_layout
+
+    directions, names = _read_lights_file(file)
+    assessment = assess_layout(directions, names=names)
+    if json_output:
+        out.print_json(json.dumps(assessment.to_dict(), default=_to_plain))
+        return
+    out.print(_assessment_table(assessment, f"Light layout of {file}"))
+    for warning in assessment.warnings:
+        out.print(f"warning: {warning}", highlight=False)
+    if not assessment.warnings:
+        out.print("no warnings")
+
+
+@lights_app.command("plan")
+def lights_plan(
+    count: Annotated[int, typer.Option(help="Number of lights.")],
+    slant: Annotated[float, typer.Option(help="Slant of every light, degrees from the camera axis.")],
+    tilt_offset: Annotated[float, typer.Option(help="Tilt of the first light, degrees.")] = 0.0,
+    output: Annotated[Optional[Path], typer.Option("-o", "--output", help="Write the layout as light_directions.txt rows.")] = None,
+) -> None:
+    """Plan an evenly spaced ring of lights and show its figures."""
+    from selvedge.capture.lights import tilt_slant_from_direction
+    from selvedge.capture.planning import OPTIMAL_RING_SLANT, assess_layout, compare_three_light_spacings, plan_lights
+    from selvedge.files import atomic_file
+
+    lights = plan_lights(count, slant=slant, tilt_offset=tilt_offset)
+    assessment = assess_layout(lights)
+    tilts, slants = tilt_slant_from_direction(lights)
+    table = Table(title=f"{count} lights at slant {slant:g}°", header_style="bold")
+    for column in ("light", "tilt °", "slant °", "x", "y", "z"):
+        table.add_column(column, justify="right")
+    for k, (light, t, s) in enumerate(zip(lights, tilts, slants), start=1):
+        table.add_row(str(k), f"{t:.1f}", f"{s:.1f}", *(f"{v:.6f}" for v in light))
+    out.print(table)
+    out.print(_assessment_table(assessment, "Figures"))
+    for warning in assessment.warnings:
+        out.print(f"warning: {warning}", highlight=False)
+    out.print(f"the noise-optimal slant for a ring is {OPTIMAL_RING_SLANT:.2f}°")
+    if count == 3:
+        spacings = compare_three_light_spacings(slant=slant)
+        a120, a90 = spacings["120"], spacings["90"]
+        out.print(
+            f"three lights at 120° spacing: noise amplification {a120.noise_amplification:.4f}, "
+            f"condition {a120.condition_number:.3f}; at 90° spacing: {a90.noise_amplification:.4f}, "
+            f"condition {a90.condition_number:.3f} — 120° is better"
+        )
+    if output is not None:
+        with atomic_file(output) as staging:
+            staging.write_text("".join(f"{x:.9f} {y:.9f} {z:.9f}\n" for x, y, z in lights))
+        out.print(f"wrote {output}")
+
+
+@app.command()
+def synth(
+    output: Annotated[Path, typer.Argument(help="Capture folder to create.")],
+    kind: Annotated[str, typer.Option(help="Surface: jersey, rib, plain, twill, satin, basket.")] = "jersey",
+    size: Annotated[int, typer.Option(help="Image width and height in pixels.")] = 256,
+    lights: Annotated[int, typer.Option(help="Number of lights (a ring).")] = 8,
+    slant: Annotated[float, typer.Option(help="Slant of the lights, degrees.")] = 45.0,
+    specular: Annotated[float, typer.Option(help="Specular strength (0 = Lambertian).")] = 0.0,
+    shadows: Annotated[bool, typer.Option(help="Render cast shadows.")] = False,
+    noise: Annotated[float, typer.Option(help="Gaussian noise, fraction of full scale.")] = 0.0,
+    colours: Annotated[Optional[str], typer.Option(help="Yarn colours, comma-separated sRGB hex (e.g. 1f3a5f,c8b273).")] = None,
+    seed: Annotated[int, typer.Option(help="Random seed.")] = 0,
+    overwrite: Annotated[bool, typer.Option(help="Replace an existing folder.")] = False,
+) -> None:
+    """Synthesise a textile capture folder with ground truth (for demos and tests)."""
+    from selvedge.synth import KINDS, default_lights, synthesize
+
+    if kind not in KINDS:
+        fail(f"unknown kind {kind!r}; use one of {', '.join(KINDS)}")
+    if not 16 <= size <= 8192:
+        fail(f"--size {size} is out of range; use 16 to 8192 pixels")
+    path = synthesize(
+        output,
+        kind=kind,
+        size=(size, size),
+        lights=default_lights(lights, slant=slant),
+        specular=specular,
+        cast_shadows=shadows,
+        noise=noise,
+        colours=colours.split(",") if colours else None,
+        seed=seed,
+        overwrite=overwrite,
+    )
+    out.print(f"synthetic {kind} capture: {path}")
+
+
+@app.command()
+def demo(
+    output: Annotated[Path, typer.Argument(help="Folder for the demo's capture and maps.")] = Path("demo-out"),
+) -> None:
+    """Synthesise a knit swatch, capture it, and say where the maps and the report are."""
+    from selvedge.capture.pipeline import run_capture
+    from selvedge.synth import default_lights, synthesize
+
+    folder = output / "capture"
+    maps = output / "maps"
+    synthesize(
+        folder, kind="jersey", size=(512, 512), lights=default_lights(8, slant=45.0),
+        specular=0.3, cast_shadows=True, noise=0.002, seed=1, overwrite=True,
+    )
+    out.print(f"synthetic capture: {folder}")
+    with _progress_bar() as bar:
+        result = run_capture(folder, maps, overwrite=True, progress=_RichProgress(bar))
+    truth = _angular_error_against_truth(folder, maps)
+    stats = result.record["statistics"]
+    out.print(
+        f"{result.record['method']} solve: median residual {stats['residual_median']:.2%}"
+        + (f", mean normal error vs ground truth {truth:.2f}°" if truth is not None else "")
+    )
+    out.print(f"maps:   {maps.resolve()}")
+    out.print(f"report: {(maps / 'report.html').resolve()}")
+
+
+def _angular_error_against_truth(capture_folder: Path, maps: Path) -> float | None:
+    from selvedge.maps.encoding import decode_normals
+    from selvedge.maps.io import read_image, read_tiff
+
+    truth_path = capture_folder / "truth" / "normal.tif"
+    if not truth_path.is_file():
+        return None
+    truth = read_tiff(truth_path)
+    estimate = decode_normals(read_image(maps / "normal.png"))
+    cosine = np.clip(np.sum(truth * estimate, axis=2), -1.0, 1.0)
+    return float(np.degrees(np.arccos(cosine[np.isfinite(cosine)])).mean())
+
+
+def _to_plain(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    return str(value)
+
+
+def _error_line(exc: BaseException) -> tuple[str, int]:
+    """The one line and exit status for an exception that ends a command."""
+    # Typer's usage errors (unknown option, missing argument, bad value) carry
+    # exit code 2 and a message.
+    if getattr(exc, "exit_code", None) == 2 and hasattr(exc, "format_message"):
+        ctx = getattr(exc, "ctx", None)
+        hint = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+        return " ".join(str(exc.format_message()).split()) + hint, 2
+    if isinstance(exc, ValueError):  # InputError included
+        return str(exc), 2
+    if isinstance(exc, OSError):
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+        return f"{where}{exc.strerror or exc}", 2
+    if isinstance(exc, MemoryError):
+        return "out of memory; process smaller images or use a machine with more memory", 1
+    if isinstance(exc, KeyboardInterrupt):
+        return "interrupted", 130
+    # A bug, not a user error: still one line, never a traceback.
+    return f"internal error ({type(exc).__name__}: {exc}); please report it", 1
+
+
+def main() -> None:
+    """Entry point: run the app; anything that ends it early is one line on stderr."""
+    try:
+        app(standalone_mode=False)
+    except typer.Exit as exc:
+        raise SystemExit(exc.exit_code) from None
+    except typer.Abort:
+        sys.stderr.write("error: aborted\n")
+        raise SystemExit(130) from None
+    except SystemExit:
+        raise
+    except BaseException as exc:
+        message, status = _error_line(exc)
+        sys.stderr.write(f"error: {message}\n")
+        raise SystemExit(status) from None
+
+
+if __name__ == "__main__":
+    main()
