@@ -154,10 +154,10 @@ def _solve_tiles(
         "normals": np.full((H, W, 3), np.nan, np.float32),
         "albedo": np.zeros((H, W, C), np.float32),
         "residual": np.full((H, W), np.nan, np.float32),
-        "used": np.zeros((H, W), np.int32),
-        "shadowed": np.zeros((H, W), np.int32),
-        "highlight": np.zeros((H, W), np.int32),
-        "saturated": np.zeros((H, W), np.int32),
+        "used": np.zeros((H, W), np.uint16),
+        "shadowed": np.zeros((H, W), np.uint16),
+        "highlight": np.zeros((H, W), np.uint16),
+        "saturated": np.zeros((H, W), np.uint16),
         "gloss": np.zeros((H, W), np.float32),
     }
     rows = max(1, TILE_PIXELS // W)

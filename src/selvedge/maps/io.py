@@ -129,20 +129,23 @@ def probe_image(path: Path) -> ImageInfo:
     return _probe_png(data, path) if kind == "png" else _probe_jpeg(data, path)
 
 
-def read_image(path: Path, *, max_pixels: int | None = DEFAULT_MAX_PIXELS) -> np.ndarray:
+def read_image(
+    path: Path, *, max_pixels: int | None = DEFAULT_MAX_PIXELS, keep_alpha: bool = False
+) -> np.ndarray:
     """Decode an image file to an array in RGB order, keeping its sample type.
 
     Parameters
     ----------
     path : Path
-        PNG, JPEG or TIFF; grey or RGB (an alpha channel is dropped); 8 or 16
-        bit, or float TIFF.
+        PNG, JPEG or TIFF; grey or RGB; 8 or 16 bit, or float TIFF.
     max_pixels : int, optional
         Refuse images with more pixels, checked from the header before decoding.
+    keep_alpha : bool
+        Keep an alpha channel (RGBA out) instead of dropping it.
 
     Returns
     -------
-    image : ndarray, shape (H, W) or (H, W, 3)
+    image : ndarray, shape (H, W), (H, W, 3) or, with ``keep_alpha``, (H, W, 4)
         ``uint8``, ``uint16`` or ``float32``.
     """
     path = Path(path)
@@ -159,7 +162,7 @@ def read_image(path: Path, *, max_pixels: int | None = DEFAULT_MAX_PIXELS) -> np
             raise InputError(f"{path}: unreadable TIFF ({exc}); re-export the image") from None
         if image.ndim == 3 and image.shape[-1] == 1:
             image = image[..., 0]
-        if image.ndim == 3 and image.shape[-1] in (2, 4):
+        if image.ndim == 3 and image.shape[-1] in (2, 4) and not keep_alpha:
             image = image[..., : image.shape[-1] - 1]
             if image.shape[-1] == 1:
                 image = image[..., 0]
@@ -173,7 +176,7 @@ def read_image(path: Path, *, max_pixels: int | None = DEFAULT_MAX_PIXELS) -> np
         raise InputError(f"{path}: the image data is damaged and cannot be decoded")
     if image.ndim == 3:
         if image.shape[2] == 4:
-            image = cv2.cvtColor(image, cv2.COLOR_BGRA2RGB)
+            image = cv2.cvtColor(image, cv2.COLOR_BGRA2RGBA if keep_alpha else cv2.COLOR_BGRA2RGB)
         elif image.shape[2] == 3:
             image = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
         elif image.shape[2] == 2:
