@@ -31,8 +31,9 @@ app = typer.Typer(
 lights_app = typer.Typer(help="Check and plan light layouts.", no_args_is_help=True, rich_markup_mode=None)
 app.add_typer(lights_app, name="lights")
 
-console = Console(stderr=True)
-out = Console()
+# Long paths must not be wrapped into several lines: soft_wrap keeps one line per message.
+console = Console(stderr=True, soft_wrap=True)
+out = Console(soft_wrap=True, highlight=False)
 
 STAGES = {"decode": "Decoding images", "solve": "Solving normals", "integrate": "Integrating height", "write": "Writing maps"}
 
@@ -85,7 +86,7 @@ def capture(
     from selvedge.capture.formats import detect_format
     from selvedge.capture.pipeline import run_capture
 
-    console.print(f"Reading {folder} ({detect_format(folder)} layout)")
+    out.print(f"reading {folder} ({detect_format(folder)} layout)")
     with _progress_bar() as bar:
         result = run_capture(
             folder,
@@ -97,7 +98,7 @@ def capture(
             progress=_RichProgress(bar),
         )
     for warning in result.warnings:
-        console.print(f"[yellow]warning:[/] {warning}", markup=True, highlight=False, soft_wrap=True)
+        console.print(f"[yellow]warning:[/] {warning}", markup=True, highlight=False)
     record = result.record
     stats = record["statistics"]
     out.print(

@@ -7,7 +7,11 @@ order here; OpenCV's BGR never leaks out of this module.
 
 from __future__ import annotations
 
+import contextlib
+import os
 import struct
+import threading
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -40,6 +44,41 @@ class ImageInfo:
     @property
     def pixels(self) -> int:
         return self.width * self.height
+
+
+_stderr_lock = threading.Lock()
+_stderr_users = 0
+_stderr_saved: int | None = None
+
+
+@contextlib.contextmanager
+def _native_stderr_silenced() -> Iterator[None]:
+    """Keep C libraries (libpng, libjpeg) from printing to the process's stderr.
+
+    libpng reports a damaged stream with its own fprintf before OpenCV returns
+    None; we report the failure ourselves in one line.  The file descriptor is
+    redirected once for all threads decoding at the same time.
+    """
+    global _stderr_users, _stderr_saved
+    with _stderr_lock:
+        if _stderr_users == 0:
+            try:
+                _stderr_saved = os.dup(2)
+                devnull = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(devnull, 2)
+                os.close(devnull)
+            except OSError:
+                _stderr_saved = None
+        _stderr_users += 1
+    try:
+        yield
+    finally:
+        with _stderr_lock:
+            _stderr_users -= 1
+            if _stderr_users == 0 and _stderr_saved is not None:
+                os.dup2(_stderr_saved, 2)
+                os.close(_stderr_saved)
+                _stderr_saved = None
 
 
 def _sniff_format(head: bytes) -> str | None:
@@ -171,7 +210,8 @@ def read_image(
         elif image.dtype not in (np.uint8, np.uint16):
             raise InputError(f"{path}: TIFF samples of type {image.dtype} are not supported; use 8/16-bit or float")
         return np.ascontiguousarray(image)
-    image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    with _native_stderr_silenced():
+        image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
     if image is None:
         raise InputError(f"{path}: the image data is damaged and cannot be decoded")
     if image.ndim == 3:

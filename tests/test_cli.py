@@ -1,0 +1,235 @@
+"""The ``selvedge`` command as a user runs it: a real subprocess, exit status and stderr."""
+
+from __future__ import annotations
+
+import struct
+import subprocess
+import sys
+import zlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from selvedge.capture.lights import direction_from_tilt_slant
+from selvedge.maps.io import write_png
+
+from .conftest import dome_normals, render_lambert, write_toml_capture
+
+SELVEDGE = Path(sys.executable).with_name("selvedge")
+
+
+def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([str(SELVEDGE), *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=120)
+
+
+def assert_user_error(result: subprocess.CompletedProcess, fragment: str) -> None:
+    """Exit status 2, exactly one line on stderr naming the problem, no traceback."""
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("error: ")
+    assert fragment.lower() in lines[0].lower(), lines[0]
+    assert "Traceback" not in result.stderr
+
+
+def small_capture(folder: Path, *, count: int = 4, tilts=None, slants=None, size: int = 24) -> Path:
+    normals, _ = dome_normals(size)
+    tilts = np.arange(count) * (360.0 / count) if tilts is None else np.asarray(tilts, float)
+    slants = np.full(len(tilts), 40.0) if slants is None else np.asarray(slants, float)
+    images = render_lambert(normals, np.full((size, size, 3), 0.5), direction_from_tilt_slant(tilts, slants))
+    return write_toml_capture(folder, images, tilts, slants)
+
+
+def test_capture_success_prints_where_the_maps_are(tmp_path):
+    folder = small_capture(tmp_path / "cap")
+    result = run("capture", folder, "-o", tmp_path / "out")
+    assert result.returncode == 0, result.stderr
+    assert "report.html" in result.stdout
+    assert "capture.toml layout" in result.stdout  # the run says which layout it used
+    assert (tmp_path / "out" / "normal.png").is_file()
+
+
+def expect_capture_error(tmp_path: Path, folder: Path, fragment: str, *extra: str) -> None:
+    out = tmp_path / "out"
+    result = run("capture", folder, "-o", out, *extra)
+    assert_user_error(result, fragment)
+    assert not out.exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out")]
+
+
+def test_size_mismatch(tmp_path):
+    folder = small_capture(tmp_path / "cap")
+    write_png(folder / "img_02.png", np.zeros((20, 24, 3), np.uint16))
+    expect_capture_error(tmp_path, folder, "same size")
+
+
+def test_light_count_not_matching_images(tmp_path):
+    folder = tmp_path / "dil"
+    folder.mkdir()
+    for k in range(4):
+        write_png(folder / f"{k}.png", np.full((8, 8), 100, np.uint8))
+    (folder / "filenames.txt").write_text("0.png\n1.png\n2.png\n3.png\n")
+    (folder / "light_directions.txt").write_text("0 0 1\n0.5 0 0.8\n0 0.5 0.8\n")
+    expect_capture_error(tmp_path, folder, "4 images in filenames.txt but 3 lights")
+
+
+def test_fewer_than_three_images(tmp_path):
+    folder = small_capture(tmp_path / "cap", count=2, tilts=[0, 90])
+    expect_capture_error(tmp_path, folder, "at least 3")
+
+
+def test_coplanar_lights(tmp_path):
+    # All lights in the x-z plane: the y component of the normal is undetermined.
+    folder = small_capture(tmp_path / "cap", tilts=[0, 180, 0, 180], slants=[20, 20, 50, 50])
+    expect_capture_error(tmp_path, folder, "coplanar")
+
+
+def test_repeated_lights(tmp_path):
+    folder = small_capture(tmp_path / "cap", tilts=[0, 90, 180, 90])
+    expect_capture_error(tmp_path, folder, "same direction")
+
+
+def test_zero_and_nan_and_below_surface_lights(tmp_path):
+    folder = small_capture(tmp_path / "cap")
+    toml = (folder / "capture.toml").read_text()
+    first = toml.index("tilt = ")
+    end = toml.index("\n", toml.index("slant = ", first))
+    zero = toml[:first] + "direction = [0.0, 0.0, 0.0]" + toml[end:]
+    (folder / "capture.toml").write_text(zero)
+    expect_capture_error(tmp_path, folder, "zero direction")
+    (folder / "capture.toml").write_text(toml[:first] + "direction = [0.0, nan, 1.0]" + toml[end:])
+    expect_capture_error(tmp_path, folder, "must be finite")
+    (folder / "capture.toml").write_text(toml[:first] + "direction = [0.5, 0.0, -0.5]" + toml[end:])
+    expect_capture_error(tmp_path, folder, "below the surface")
+
+
+def test_missing_file(tmp_path):
+    folder = small_capture(tmp_path / "cap")
+    (folder / "img_01.png").unlink()
+    expect_capture_error(tmp_path, folder, "not found")
+
+
+def test_missing_folder(tmp_path):
+    expect_capture_error(tmp_path, tmp_path / "nowhere", "not a folder")
+
+
+def test_truncated_png(tmp_path):
+    folder = small_capture(tmp_path / "cap")
+    data = (folder / "img_01.png").read_bytes()
+    (folder / "img_01.png").write_bytes(data[: len(data) // 2])
+    expect_capture_error(tmp_path, folder, "truncated")
+
+
+def test_damaged_png_data(tmp_path):
+    folder = small_capture(tmp_path / "cap")
+    data = bytearray((folder / "img_01.png").read_bytes())
+    start = data.index(b"IDAT") + 8
+    data[start : start + 40] = b"\x00" * 40  # compressed stream ruined, structure intact
+    (folder / "img_01.png").write_bytes(bytes(data))
+    expect_capture_error(tmp_path, folder, "img_01.png")
+
+
+def test_truncated_jpeg(tmp_path):
+    import cv2
+
+    folder = small_capture(tmp_path / "cap")
+    image = cv2.imread(str(folder / "img_00.png"), cv2.IMREAD_UNCHANGED)
+    ok, jpeg = cv2.imencode(".jpg", (image >> 8).astype(np.uint8))
+    (folder / "img_00.jpg").write_bytes(jpeg.tobytes()[:-300])
+    toml = (folder / "capture.toml").read_text().replace("img_00.png", "img_00.jpg")
+    (folder / "capture.toml").write_text(toml)
+    expect_capture_error(tmp_path, folder, "truncated")
+
+
+def test_non_image_file(tmp_path):
+    folder = small_capture(tmp_path / "cap")
+    (folder / "img_02.png").write_text("this is a text file, not a photograph")
+    expect_capture_error(tmp_path, folder, "not a PNG, JPEG or TIFF")
+
+
+def test_unreadable_file(tmp_path):
+    import os
+
+    if os.geteuid() == 0:
+        # root reads any file regardless of its mode: make it a directory instead
+        folder = small_capture(tmp_path / "cap")
+        (folder / "img_02.png").unlink()
+        (folder / "img_02.png").mkdir()
+        expect_capture_error(tmp_path, folder, "img_02.png")
+    else:
+        folder = small_capture(tmp_path / "cap")
+        (folder / "img_02.png").chmod(0)
+        expect_capture_error(tmp_path, folder, "cannot be read")
+
+
+def png_header_only(width: int, height: int) -> bytes:
+    """A PNG whose header claims width x height, with a tiny (wrong) body and a proper end."""
+    def chunk(kind: bytes, body: bytes) -> bytes:
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 16, 2, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(b"\x00" * 16)) + chunk(b"IEND", b"")
+
+
+def test_dimensions_over_the_limit_are_refused_before_decoding(tmp_path):
+    import time
+
+    folder = small_capture(tmp_path / "cap")
+    for k in range(4):  # 60000 x 60000 16-bit RGB would need 21 GB to decode
+        (folder / f"img_0{k}.png").write_bytes(png_header_only(60000, 60000))
+    started = time.perf_counter()
+    expect_capture_error(tmp_path, folder, "over the limit")
+    assert time.perf_counter() - started < 10
+    small = small_capture(tmp_path / "cap2")
+    expect_capture_error(tmp_path, small, "over the limit", "--max-pixels", "100")
+
+
+def test_robust_with_three_lights_is_refused(tmp_path):
+    folder = small_capture(tmp_path / "cap", count=3)
+    expect_capture_error(tmp_path, folder, "--method ls", "--method", "robust")
+
+
+def test_usage_errors_are_one_line(tmp_path):
+    assert_user_error(run("capture", tmp_path), "-o")
+    assert_user_error(run("capture", tmp_path, "-o", tmp_path / "x", "--bogus"), "bogus")
+    assert_user_error(run("lights", "plan", "--count", "two", "--slant", "40"), "count")
+
+
+def test_unknown_method(tmp_path):
+    folder = small_capture(tmp_path / "cap")
+    expect_capture_error(tmp_path, folder, "unknown method", "--method", "magic")
+
+
+def test_integrate_command(tmp_path):
+    folder = small_capture(tmp_path / "cap", size=32)
+    assert run("capture", folder, "-o", tmp_path / "maps").returncode == 0
+    for method in ("fc", "dct"):
+        result = run("integrate", tmp_path / "maps" / "normal.png", "-o", tmp_path / f"{method}.tif", "--method", method)
+        assert result.returncode == 0, result.stderr
+    from selvedge.maps.io import read_tiff
+
+    _, truth = dome_normals(32)
+    height = read_tiff(tmp_path / "dct.tif")
+    assert np.corrcoef(height.ravel(), truth.ravel())[0, 1] > 0.999
+    write_png(tmp_path / "mask.png", np.pad(np.full((24, 24), 255, np.uint8), 4))
+    result = run("integrate", tmp_path / "maps" / "normal.png", "-o", tmp_path / "m.tif", "--mask", tmp_path / "mask.png")
+    assert result.returncode == 0, result.stderr
+    assert np.isnan(read_tiff(tmp_path / "m.tif")[0, 0])
+    assert_user_error(run("integrate", tmp_path / "maps" / "normal.png", "-o", tmp_path / "h.png"), ".tif")
+    assert_user_error(run("integrate", tmp_path / "nothing.png", "-o", tmp_path / "h.tif"), "not found")
+
+
+def test_lights_plan_and_check(tmp_path):
+    result = run("lights", "plan", "--count", "3", "--slant", "45", "-o", tmp_path / "three.txt")
+    assert result.returncode == 0, result.stderr
+    assert "120° is better" in result.stdout
+    rows = np.loadtxt(tmp_path / "three.txt")
+    assert rows.shape == (3, 3)
+    check = run("lights", "check", tmp_path / "three.txt")
+    assert check.returncode == 0 and "only 3 lights" in check.stdout.lower()
+    (tmp_path / "flat.txt").write_text("1 0 0.01\n-1 0 0.01\n0.7 0 0.7\n")
+    assert_user_error(run("lights", "check", tmp_path / "flat.txt"), "coplanar")
+    folder = small_capture(tmp_path / "cap", count=8)
+    check = run("lights", "check", folder, "--json")
+    assert check.returncode == 0 and '"noise_amplification"' in check.stdout
