@@ -345,7 +345,8 @@ def run_capture(
         albedo8[~mask, :3] = 0
     normal16 = encoding.encode_normals(normals, mask=mask)
     height16, height_range = encoding.encode_height(height_map, mask=mask)
-    gloss8 = encoding.quantize(solved["gloss"] * white_scale, np.uint8)
+    # Highlights are often brighter than white: compress so strong ones stay distinguishable.
+    gloss8 = encoding.quantize(1.0 - np.exp(-solved["gloss"] * white_scale), np.uint8)
     confidence8 = encoding.quantize(
         quality.confidence_channels(solved["residual"], solved["used"], K, mask=mask), np.uint8
     )
@@ -401,7 +402,8 @@ def run_capture(
             "p.tif": {"encoding": "float32, dz/dx (x right), pixel units", "range": _finite_range(p)},
             "q.tif": {"encoding": "float32, dz/dy (y up), pixel units", "range": _finite_range(q)},
             "gloss.png": {
-                "encoding": "8-bit; discounted highlight above the diffuse fit, x albedo scale (255 = white)",
+                "encoding": "8-bit, 255 * (1 - exp(-g)) with g the discounted highlight above the diffuse fit "
+                "times the albedo scale (g = 1: as bright as white)",
                 "scale": white_scale,
             },
             "confidence.png": {

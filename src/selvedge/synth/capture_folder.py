@@ -1,0 +1,424 @@
+"""Write a synthetic surface as a Selvedge capture folder, with its ground truth.
+
+Layout::
+
+    OUT/
+      capture.toml          the capture description (Selvedge capture format, version 1)
+      img_00.png ...        one image per light, RGB, linear, clipped to [0, 1]
+      truth/
+        normal.tif          float32 (H, W, 3) unit normals (x right, y up, z to camera)
+        height.tif          float32 (H, W) pixel units
+        albedo.tif          float32 (H, W, 3) linear
+        yarn_id.tif         int32 (H, W), -1 between yarns
+        normal.png          16-bit OpenGL normal map, for eyeballing
+        shadow_00.png ...   8-bit, 255 = cast shadow (only when rendered with cast shadows)
+        truth.json          kind, period, relief, lights, render options, conventions
+
+The folder is written atomically: it appears complete or not at all.
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+import math
+import re
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+from selvedge.capture.lights import direction_from_tilt_slant, tilt_slant_from_direction, validate_lights
+from selvedge.files import atomic_directory
+from selvedge.maps.encoding import encode_normals, linear_to_srgb, quantize, srgb_to_linear
+from selvedge.maps.io import write_png, write_tiff
+from selvedge.synth.render import RenderMasks, render
+from selvedge.synth.surfaces import Surface
+
+#: Default fibre content written to the metadata, per kind.
+DEFAULT_FIBRE = {
+    "jersey": "cotton 95%, elastane 5%",
+    "rib": "merino wool 100%",
+    "plain": "cotton 100%",
+    "twill": "cotton 100%",
+    "satin": "silk 100%",
+    "basket": "linen 100%",
+}
+
+#: Every image's light directions, recomputed from the written tilt/slant,
+#: match the rendering directions to this (far below the 1e-9 promised).
+DIRECTION_TOLERANCE = 1e-12
+
+#: render()'s option defaults, recorded in truth.json next to the options used.
+RENDER_DEFAULTS = {
+    name: param.default
+    for name, param in inspect.signature(render).parameters.items()
+    if param.kind is inspect.Parameter.KEYWORD_ONLY and name not in ("intensities", "return_masks")
+}
+
+#: zlib level for the PNGs: fast, and small for these periodic images
+#: (OpenCV's default setting is slower here and barely compresses).
+PNG_COMPRESSION = 1
+
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+# --------------------------------------------------------------------------- TOML
+
+
+def _toml_string(text: str) -> str:
+    out = ['"']
+    for ch in text:
+        code = ord(ch)
+        if ch == '"':
+            out.append('\\"')
+        elif ch == "\\":
+            out.append("\\\\")
+        elif ch == "\n":
+            out.append("\\n")
+        elif ch == "\t":
+            out.append("\\t")
+        elif ch == "\r":
+            out.append("\\r")
+        elif code < 0x20 or code == 0x7F:
+            out.append(f"\\u{code:04x}")
+        else:
+            out.append(ch)
+    out.append('"')
+    return "".join(out)
+
+
+def _toml_float(value: float) -> str:
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"cannot write the non-finite number {value} to capture.toml")
+    text = repr(value)
+    if "e" not in text and "." not in text:  # repr of a float always has one, but be sure
+        text += ".0"
+    return text
+
+
+def _toml_value(value) -> str:
+    """A TOML literal for a bool, int, float, str or a (nested) list of them."""
+    if isinstance(value, (bool, np.bool_)):
+        return "true" if value else "false"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        return _toml_float(value)
+    if isinstance(value, str):
+        return _toml_string(value)
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise ValueError(f"cannot write {type(value).__name__} value {value!r} to capture.toml metadata")
+
+
+def _toml_key(key: str) -> str:
+    key = str(key)
+    return key if _BARE_KEY.match(key) else _toml_string(key)
+
+
+def _angle_text(value: float, check) -> str:
+    """The shortest decimal rounding of an angle that still passes ``check``."""
+    for digits in (1, 3, 6, 9, 12):
+        rounded = round(float(value), digits)
+        if check(rounded):
+            return _toml_float(rounded)
+    return _toml_float(value)
+
+
+def _tilt_slant_texts(direction: np.ndarray) -> tuple[str, str]:
+    """Tilt and slant (degrees) as TOML numbers that reproduce ``direction``."""
+    tilt, slant = (float(v) for v in tilt_slant_from_direction(direction))
+
+    def error(t: float, s: float) -> float:
+        return float(np.max(np.abs(direction_from_tilt_slant(t, s) - direction)))
+
+    slant_text = _angle_text(slant, lambda s: error(tilt, s) <= 0.25 * DIRECTION_TOLERANCE)
+    slant_value = float(slant_text)
+    tilt_text = _angle_text(tilt, lambda t: error(t, slant_value) <= DIRECTION_TOLERANCE)
+    if error(float(tilt_text), slant_value) > DIRECTION_TOLERANCE:  # pragma: no cover - repr always works
+        tilt_text, slant_text = _toml_float(tilt), _toml_float(slant)
+    return tilt_text, slant_text
+
+
+def capture_toml(
+    files: list[str],
+    lights: np.ndarray,
+    *,
+    pixel_size_mm: float,
+    color_space: str = "linear",
+    metadata: Mapping | None = None,
+    intensities: np.ndarray | None = None,
+    saturation: float | None = None,
+    mask: str | None = None,
+) -> str:
+    """The text of a ``capture.toml`` (format version 1) for these images and lights.
+
+    Each image gets the tilt and slant of its light, as the shortest
+    decimals that reproduce the direction to 1e-12; ``intensities``
+    (scalar, (K,) or (K, 3)) adds an ``intensity`` per image.
+    """
+    lights = np.asarray(lights, dtype=np.float64)
+    intensities = _as_intensities(intensities, len(files))
+    lines = [
+        "# Selvedge capture",
+        "version = 1",
+        f"pixel_size_mm = {_toml_float(pixel_size_mm)}          # size of one pixel on the swatch",
+        f"color_space = {_toml_string(color_space)}        # how pixel values encode light",
+    ]
+    if mask is not None:
+        lines.append(f"mask = {_toml_string(mask)}")
+    if saturation is not None:
+        lines.append(f"saturation = {_toml_float(saturation)}")
+    lines.append("")
+    if metadata:
+        lines.append("[metadata]")
+        for key, value in metadata.items():
+            if value is None:
+                continue
+            if isinstance(value, Mapping):
+                raise ValueError(f"metadata {key!r}: nested tables are not supported; flatten the keys")
+            lines.append(f"{_toml_key(key)} = {_toml_value(value)}")
+        lines.append("")
+    for k, name in enumerate(files):
+        tilt, slant = _tilt_slant_texts(lights[k])
+        lines += ["[[image]]", f"file = {_toml_string(name)}", f"tilt = {tilt}", f"slant = {slant}"]
+        if intensities is not None:
+            e = intensities[k]
+            if np.all(e == e[0]):
+                lines.append(f"intensity = {_toml_float(e[0])}")
+            else:
+                lines.append(f"intensity = {_toml_value([float(v) for v in e])}")
+        lines.append("")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- folder
+
+
+def _default_metadata(surface: Surface, pixel_size_mm: float) -> dict:
+    names = list(surface.colour_names)
+    named = bool(names) and not any(name.startswith("#") for name in names)
+    if surface.construction == "woven" and len(names) == 2 and names[0] != names[1]:
+        colour = f"{names[0]} warp, {names[1]} weft"
+    else:
+        colour = names[0] if names else None
+    px, py = surface.period_px
+    return {
+        "name": f"Synthetic {names[0]} {surface.kind}" if named else f"Synthetic {surface.kind}",
+        "construction": surface.construction,
+        "structure": surface.kind,
+        "fibre": DEFAULT_FIBRE.get(surface.kind, "unknown"),
+        "colour": colour,
+        "synthetic": True,
+        "kind": surface.kind,
+        "seed": int(surface.seed),
+        "period_px": [float(px), float(py)],
+        "period_mm": [round(float(px) * pixel_size_mm, 9), round(float(py) * pixel_size_mm, 9)],
+        "relief_px": round(float(surface.relief), 6),
+        "generator": "selvedge.synth",
+    }
+
+
+def _saturated_fraction(image: np.ndarray) -> float:
+    """Fraction of pixels with some channel at or above full scale (clipped when written)."""
+    clipped = image[..., 0] >= 1.0
+    for c in range(1, image.shape[-1]):
+        clipped |= image[..., c] >= 1.0
+    return float(np.count_nonzero(clipped)) / clipped.size
+
+
+def _as_intensities(intensities, count: int) -> np.ndarray | None:
+    if intensities is None:
+        return None
+    e = np.asarray(intensities, dtype=np.float64)
+    if e.ndim == 0:
+        e = np.full((count,), float(e))
+    if e.ndim == 1:
+        e = np.repeat(e[:, None], 3, axis=1)
+    if e.shape != (count, 3):
+        raise ValueError(f"intensities must be a scalar, (K,) or (K, 3) for K = {count}, got {e.shape}")
+    return e
+
+
+def write_capture_folder(
+    out: Path,
+    surface: Surface,
+    lights,
+    *,
+    images: np.ndarray | None = None,
+    bit_depth: int = 16,
+    pixel_size_mm: float = 0.05,
+    metadata: Mapping | None = None,
+    intensities=None,
+    render_options: Mapping | None = None,
+    masks: RenderMasks | None = None,
+    color_space: str = "linear",
+    saturation: float | None = None,
+    overwrite: bool = False,
+) -> Path:
+    """Write ``surface`` seen under ``lights`` as a capture folder with ground truth.
+
+    Parameters
+    ----------
+    out : Path
+        The folder to create (atomically).  An existing non-empty folder is
+        an error unless ``overwrite``.
+    surface : Surface
+    lights : array_like (K, 3)
+        Directions toward the lights (validated like a real capture's:
+        at least 3, above the surface, not coplanar).
+    images : ndarray (K, H, W, 3), optional
+        Linear renders of the surface.  Default: :func:`render` with
+        ``render_options`` (and ``intensities``), inside the atomic write.
+    bit_depth : 8 or 16
+        PNG sample depth.  Values are clipped to [0, 1] first, so strong
+        highlights saturate as a camera's would.
+    pixel_size_mm : float
+        Size of one pixel on the swatch, for ``capture.toml``.
+    metadata : mapping, optional
+        Entries for ``[metadata]``, over the defaults (name, construction,
+        structure, fibre, colour, synthetic = true, kind, seed, period_px,
+        period_mm, relief_px).  A value of None drops a default key.
+    intensities : scalar, (K,) or (K, 3), optional
+        Light intensities, written per image (and used when rendering here).
+    render_options : mapping, optional
+        Keyword arguments of :func:`render` (specular, cast_shadows, noise,
+        ...); recorded in ``truth.json``.
+    masks : RenderMasks, optional
+        Shadow ground truth of given ``images`` (computed when rendering here).
+    color_space : "linear" or "srgb"
+        How the PNG values encode light; "srgb" applies the sRGB curve.
+    saturation : float, optional
+        Written to ``capture.toml`` as the fraction of full scale counted as clipped.
+    overwrite : bool
+
+    Returns
+    -------
+    Path
+        ``out``.
+    """
+    out = Path(out)
+    if bit_depth not in (8, 16):
+        raise ValueError(f"bit_depth must be 8 or 16, got {bit_depth}")
+    if color_space not in ("linear", "srgb"):
+        raise ValueError(f"color_space must be 'linear' or 'srgb', got {color_space!r}")
+    if not (math.isfinite(pixel_size_mm) and pixel_size_mm > 0):
+        raise ValueError(f"pixel_size_mm must be positive, got {pixel_size_mm}")
+    L = validate_lights(np.asarray(lights, dtype=np.float64))
+    count = L.shape[0]
+    rows, cols = surface.shape
+    E = _as_intensities(intensities, count)
+    options = dict(render_options or {})
+    for key in ("intensities", "return_masks"):
+        if key in options:
+            raise ValueError(f"render_options must not set {key!r}; pass intensities= to this function")
+    if images is not None:
+        images = np.asarray(images)
+        if images.shape != (count, rows, cols, 3):
+            raise ValueError(f"images must have shape {(count, rows, cols, 3)}, got {images.shape}")
+
+    files = [f"img_{k:02d}.png" for k in range(count)]
+    meta = _default_metadata(surface, pixel_size_mm)
+    if metadata:
+        meta.update(metadata)
+    meta = {k: v for k, v in meta.items() if v is not None}
+    dtype = np.uint16 if bit_depth == 16 else np.uint8
+
+    rendered = images is None
+    effective = {**RENDER_DEFAULTS, **options}
+    with atomic_directory(out, overwrite=overwrite) as staging:
+        if rendered:
+            images, masks = render(surface, L, intensities=E, return_masks=True, **options)
+        for k, name in enumerate(files):
+            values = images[k]
+            if color_space == "srgb":
+                values = linear_to_srgb(values)
+            write_png(staging / name, quantize(values, dtype), compression=PNG_COMPRESSION)
+        (staging / "capture.toml").write_text(
+            capture_toml(
+                files, L, pixel_size_mm=pixel_size_mm, color_space=color_space, metadata=meta,
+                intensities=E, saturation=saturation,
+            ),
+            encoding="utf-8",
+        )
+
+        truth = staging / "truth"
+        truth.mkdir()
+        write_tiff(truth / "normal.tif", surface.normal.astype(np.float32))
+        write_tiff(truth / "height.tif", surface.height.astype(np.float32))
+        write_tiff(truth / "albedo.tif", surface.albedo.astype(np.float32))
+        truth_files = ["normal.tif", "height.tif", "albedo.tif", "normal.png"]
+        if surface.yarn_id is not None:
+            write_tiff(truth / "yarn_id.tif", surface.yarn_id.astype(np.int32))
+            truth_files.append("yarn_id.tif")
+        write_png(truth / "normal.png", encode_normals(surface.normal), compression=PNG_COMPRESSION)
+        shadow_files = []
+        if masks is not None and options.get("cast_shadows"):
+            for k in range(count):
+                name = f"shadow_{k:02d}.png"
+                write_png(truth / name, masks.cast[k].astype(np.uint8) * 255, compression=PNG_COMPRESSION)
+                shadow_files.append(name)
+
+        tilt, slant = tilt_slant_from_direction(L)
+        saturated = [_saturated_fraction(images[k]) for k in range(count)]
+        px, py = surface.period_px
+        record = {
+            "format": "selvedge-synth-truth",
+            "version": 1,
+            "kind": surface.kind,
+            "construction": surface.construction,
+            "shape": [rows, cols],
+            "period_px": [float(px), float(py)],
+            "period_mm": [float(px) * pixel_size_mm, float(py) * pixel_size_mm],
+            "whole_repeats": surface.whole_repeats,
+            "pixel_size_mm": pixel_size_mm,
+            "relief_px": float(surface.relief),
+            "height_range_px": [float(np.min(surface.height)), float(np.max(surface.height))],
+            "seed": int(surface.seed),
+            "yarn_colours": [
+                {"name": name, "srgb": list(rgb), "linear": srgb_to_linear(np.array(rgb)).tolist()}
+                for name, rgb in zip(surface.colour_names, surface.yarn_colours)
+            ],
+            "structure": dict(surface.info),
+            "conventions": {
+                "frame": "x right, y up (image top), z toward the camera; pixel (row r, col c) at x = c, y = -r",
+                "height": "float32 pixel units",
+                "normal": (
+                    "unit (-p, -q, 1)/|.| with p = dz/dx, q = dz/dy the central differences of the float32 "
+                    "height (periodic continuation at the border)"
+                ),
+                "albedo": "linear RGB",
+                "images": f"{bit_depth}-bit PNG, {color_space}, clipped to [0, 1]",
+                "yarn_id": "woven: warp k -> k, weft k -> n_warp + k; knit: 0/1 stitch legs, 2 purl loop; -1 gap",
+            },
+            "lights": [
+                {
+                    "file": files[k],
+                    "direction": L[k].tolist(),
+                    "tilt": float(tilt[k]),
+                    "slant": float(slant[k]),
+                    "intensity": None if E is None else E[k].tolist(),
+                    "saturated_fraction": saturated[k],
+                    "cast_shadow_fraction": (
+                        float(np.mean(masks.cast[k])) if masks is not None else None
+                    ),
+                    "attached_shadow_fraction": (
+                        float(np.mean(masks.attached[k])) if masks is not None else None
+                    ),
+                }
+                for k in range(count)
+            ],
+            "render": {
+                "model": "i = e * (albedo * max(0, l.n) + specular * max(0, n.h)^shininess) * visible "
+                "+ ambient * albedo + noise",
+                "rendered_by_writer": rendered,
+                **{k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in effective.items()},
+            },
+            "files": {"images": files, "truth": truth_files + shadow_files},
+        }
+        (truth / "truth.json").write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+    return out

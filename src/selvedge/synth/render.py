@@ -1,0 +1,258 @@
+"""Render photometric-stereo images of a surface from its ground-truth normals.
+
+Per light k with unit direction l (toward the light) and intensity e::
+
+    i = e · [ρ · max(0, l·n) + s · max(0, n·h)^m · [l·n > 0]] · v  +  a · ρ  +  noise
+
+ρ the linear albedo, n the ground-truth normal (exactly ``surface.normal``),
+h = normalise(l + (0, 0, 1)) the Blinn-Phong half vector for an orthographic
+camera on +z, s the white specular weight, m the shininess, v ∈ {0, 1}
+visibility from cast shadows and a the ambient term.  With the defaults
+(no specular, no ambient, no shadows, no noise) the result is exactly
+``ρ · max(0, l·n)`` computed in float32.  Values are not clipped here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from selvedge.capture.lights import direction_from_tilt_slant
+from selvedge.synth.surfaces import Surface
+
+
+@dataclass(frozen=True)
+class RenderMasks:
+    """Ground truth of what each light did, per image (K, H, W).
+
+    attached : bool — l·n <= 0, the pixel faces away from the light.
+    cast : bool — faces the light but another part of the surface blocks it
+        (all False without ``cast_shadows``).
+    specular : float32 or None — the specular term added (before intensity),
+        None when ``specular`` is 0.
+    """
+
+    attached: np.ndarray
+    cast: np.ndarray
+    specular: np.ndarray | None
+
+
+def _unit_lights(lights) -> np.ndarray:
+    d = np.asarray(lights, dtype=np.float64)
+    if d.ndim == 1:
+        d = d[None, :]
+    if d.ndim != 2 or d.shape[1] != 3:
+        raise ValueError(f"lights must have shape (K, 3), got {d.shape}")
+    length = np.linalg.norm(d, axis=1)
+    if not np.all(np.isfinite(length)) or np.any(length < 1e-12):
+        raise ValueError("every light needs a finite, non-zero direction")
+    return d / length[:, None]
+
+
+def _intensities(intensities, count: int) -> np.ndarray:
+    """(K, 3) float32 per-light RGB intensities."""
+    if intensities is None:
+        return np.ones((count, 3), np.float32)
+    e = np.asarray(intensities, dtype=np.float64)
+    if e.ndim == 0:
+        e = np.full((count,), float(e))
+    if e.shape == (count,):
+        e = np.repeat(e[:, None], 3, axis=1)
+    if e.shape != (count, 3):
+        raise ValueError(f"intensities must be a scalar, (K,) or (K, 3) for K = {count}, got {e.shape}")
+    if not np.all(np.isfinite(e)) or np.any(e < 0):
+        raise ValueError("intensities must be finite and non-negative")
+    return e.astype(np.float32)
+
+
+def cast_shadow_mask(
+    height: np.ndarray, light, *, wrap: bool = False, tolerance: float = 0.02, max_steps: int | None = None
+) -> np.ndarray:
+    """Pixels (H, W) from which the height field hides the light.
+
+    A horizon test: march from every pixel toward the light in its
+    image-plane direction, one pixel per step (bilinear samples, all pixels
+    at once), and compare the terrain with the ray, which rises by
+    ``l_z / |l_xy|`` pixels of height per pixel travelled.  The march stops
+    once the ray has risen over the whole height range.  ``wrap`` treats
+    the image as periodic (right for whole repeats); otherwise the edge
+    rows and columns are extended.
+
+    Returns True where some sample along the ray is more than ``tolerance``
+    pixels above it.  A light straight overhead casts no shadows.
+    """
+    l = _unit_lights(light)[0]
+    h = np.ascontiguousarray(height, dtype=np.float32)
+    rows, cols = h.shape
+    planar = math.hypot(l[0], l[1])
+    if planar < 1e-9:
+        return np.zeros(h.shape, bool)
+    rise = l[2] / planar
+    span = float(np.max(h) - np.min(h))
+    limit = max(rows, cols) if max_steps is None else int(max_steps)
+    steps = limit if rise <= 0 else min(limit, max(1, math.ceil(span / rise)))
+    dcol, drow = l[0] / planar, -l[1] / planar  # image rows grow downward
+    border = cv2.BORDER_WRAP if wrap else cv2.BORDER_REPLICATE
+    horizon = np.full(h.shape, -np.inf, np.float32)
+    for t in range(1, steps + 1):
+        shift = np.float32([[1, 0, t * dcol], [0, 1, t * drow]])
+        sample = cv2.warpAffine(
+            h, shift, (cols, rows), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=border
+        )
+        sample -= np.float32(t * rise)
+        np.maximum(horizon, sample, out=horizon)
+    return horizon > h + np.float32(tolerance)
+
+
+def render(
+    surface,
+    lights,
+    *,
+    intensities=None,
+    ambient: float = 0.0,
+    specular: float = 0.0,
+    shininess: float = 40.0,
+    cast_shadows: bool = False,
+    noise: float = 0.0,
+    seed: int = 0,
+    wrap: bool | None = None,
+    return_masks: bool = False,
+):
+    """Images (K, H, W, 3) float32, linear, of ``surface`` under each light.
+
+    Parameters
+    ----------
+    surface : Surface, or (normals, albedo) or (normals, albedo, height)
+        Normals (H, W, 3) unit, albedo (H, W, 3) or (H, W) linear; height
+        (H, W) pixels is needed for ``cast_shadows``.
+    lights : array_like (K, 3)
+        Directions toward the lights (normalised here).
+    intensities : scalar, (K,) or (K, 3), optional
+        Light intensities (RGB per light for (K, 3)); default 1.
+    ambient : float
+        Ambient light, adds ``ambient * albedo`` to every image.
+    specular, shininess : float
+        White Blinn-Phong highlight ``specular * max(0, n·h)^shininess``,
+        only where the pixel faces the light.
+    cast_shadows : bool
+        Zero the light's diffuse and specular terms where the height field
+        blocks it (:func:`cast_shadow_mask`).
+    noise : float
+        Standard deviation of additive Gaussian noise, as a fraction of full
+        scale (1.0), drawn from ``seed``.
+    wrap : bool, optional
+        Periodic borders for cast shadows.  A Surface is treated as an
+        endless fabric: shadows are found on one whole-pixel tile of repeats
+        (:meth:`Surface.tile_px`) and tiled (fast, exactly periodic) unless
+        ``wrap=False`` (then the image's edges are extended).  Raw arrays
+        default to False.
+    return_masks : bool
+        Also return a :class:`RenderMasks`.
+
+    Returns
+    -------
+    images : ndarray (K, H, W, 3) float32, not clipped
+    masks : RenderMasks, only with ``return_masks``
+    """
+    tile = None  # (rows, cols) of one repeat, when shadows can be found on it
+    if isinstance(surface, Surface):
+        normals, albedo, height = surface.normal, surface.albedo, surface.height
+        if wrap is not False:
+            tile = surface.tile_px()
+        if wrap is None:
+            wrap = surface.whole_repeats
+    else:
+        parts = tuple(surface)
+        if len(parts) not in (2, 3):
+            raise ValueError("surface must be a Surface or a tuple (normals, albedo[, height])")
+        normals, albedo = parts[0], parts[1]
+        height = parts[2] if len(parts) == 3 else None
+    wrap = bool(wrap)
+    normals = np.asarray(normals, dtype=np.float32)
+    if normals.ndim != 3 or normals.shape[2] != 3:
+        raise ValueError(f"normals must have shape (H, W, 3), got {normals.shape}")
+    rows, cols = normals.shape[:2]
+    albedo = np.asarray(albedo, dtype=np.float32)
+    if albedo.shape == (rows, cols):
+        albedo = np.repeat(albedo[..., None], 3, axis=2)
+    if albedo.shape != (rows, cols, 3):
+        raise ValueError(f"albedo must have shape {(rows, cols, 3)} or {(rows, cols)}, got {albedo.shape}")
+    if cast_shadows and height is None:
+        raise ValueError("cast_shadows needs the height field: pass a Surface or (normals, albedo, height)")
+    if specular < 0 or ambient < 0 or noise < 0 or shininess <= 0:
+        raise ValueError("specular, ambient and noise must be >= 0 and shininess > 0")
+
+    L = _unit_lights(lights)
+    count = L.shape[0]
+    E = _intensities(intensities, count)
+    images = np.empty((count, rows, cols, 3), np.float32)
+    attached = np.empty((count, rows, cols), bool) if return_masks else None
+    cast = np.zeros((count, rows, cols), bool) if return_masks else None
+    spec_terms = np.empty((count, rows, cols), np.float32) if (return_masks and specular > 0) else None
+    flat = normals.reshape(-1, 3)
+    rng = np.random.default_rng(seed) if noise > 0 else None
+    buffer = np.empty((rows, cols, 3), np.float32) if rng is not None else None
+    # Below this n·h the highlight is < 1e-30: zero it rather than compute
+    # float32 denormals (slow) from the power.
+    spec_floor = np.float32(1e-30 ** (1.0 / shininess))
+    for k in range(count):
+        ndotl = (flat @ L[k].astype(np.float32)).reshape(rows, cols)
+        shade = np.maximum(ndotl, np.float32(0.0))
+        if return_masks:
+            attached[k] = ndotl <= 0
+        if cast_shadows:
+            if tile is not None:
+                # The fabric repeats: march over one repeat with periodic borders.
+                ty, tx = tile
+                one = cast_shadow_mask(height[:ty, :tx], L[k], wrap=True, max_steps=max(rows, cols))
+                blocked = np.tile(one, (-(-rows // ty), -(-cols // tx)))[:rows, :cols]
+            else:
+                blocked = cast_shadow_mask(height, L[k], wrap=wrap)
+            blocked &= ndotl > 0
+            shade[blocked] = 0.0
+            if return_masks:
+                cast[k] = blocked
+        image = images[k]
+        np.multiply(albedo, shade[..., None], out=image)
+        if specular > 0:
+            half = L[k] + np.array([0.0, 0.0, 1.0])
+            half = (half / np.linalg.norm(half)).astype(np.float32)
+            ndoth = (flat @ half).reshape(rows, cols)
+            dark = (ndoth <= spec_floor) | (shade <= 0)  # no highlight facing away or in a cast shadow
+            np.maximum(ndoth, spec_floor, out=ndoth)
+            spec = np.power(ndoth, np.float32(shininess))
+            spec *= np.float32(specular)
+            spec[dark] = 0.0
+            image += spec[..., None]
+            if spec_terms is not None:
+                spec_terms[k] = spec
+        if not np.all(E[k] == 1.0):
+            image *= E[k]
+        if ambient > 0:
+            image += np.float32(ambient) * albedo
+        if rng is not None:
+            rng.standard_normal(out=buffer, dtype=np.float32)
+            buffer *= np.float32(noise)
+            image += buffer
+    if return_masks:
+        return images, RenderMasks(attached=attached, cast=cast, specular=spec_terms)
+    return images
+
+
+def default_lights(count: int = 8, slant: float = 45.0, *, tilt_offset: float = 0.0):
+    """A ring of ``count`` lights at one ``slant`` (degrees), tilts every 360/count degrees.
+
+    Returns unit directions (count, 3), tilts ``tilt_offset + k * 360 / count``.
+    The default 8 lights at 45° keep every normal up to 45° from the camera
+    lit by at least half of them.
+    """
+    count = int(count)
+    if count < 3:
+        raise ValueError(f"photometric stereo needs at least 3 lights, got {count}")
+    if not 0.0 < slant < 90.0:
+        raise ValueError(f"slant must be between 0 and 90 degrees, got {slant}")
+    tilts = float(tilt_offset) + np.arange(count) * (360.0 / count)
+    return direction_from_tilt_slant(tilts, np.full(count, float(slant)))
