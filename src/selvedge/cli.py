@@ -290,8 +290,8 @@ def demo(
     folder = output / "capture"
     maps = output / "maps"
     synthesize(
-        folder, kind="jersey", size=(512, 512), lights=default_lights(8, slant=45.0),
-        specular=0.3, cast_shadows=True, noise=0.002, seed=1, overwrite=True,
+        folder, kind="jersey", size=(512, 512), lights=default_lights(12, slant=45.0),
+        specular=0.15, cast_shadows=True, noise=0.001, seed=1, overwrite=True,
     )
     out.print(f"synthetic capture: {folder}")
     with _progress_bar() as bar:

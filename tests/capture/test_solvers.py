@@ -86,7 +86,7 @@ def test_robust_discounts_highlights_shadows_and_clipping():
     dark = (hit + rng.integers(1, 11, 5000)) % 12
     images[hit, np.arange(5000)] += 0.6
     images[dark, np.arange(5000)] *= 0.15
-    valid = images < 1.0
+    valid = (images < 1.0).all(axis=2)
     images = np.minimum(images, 1.0)
     plain = solve_least_squares(images, lights)
     robust = solve_robust(images, lights, valid=valid)
@@ -95,7 +95,7 @@ def test_robust_discounts_highlights_shadows_and_clipping():
     np.testing.assert_allclose(robust.albedo, albedo, rtol=0.02)
     # The discounted highlight is reported, in the observations' units.
     # Highlights that stayed below full scale are discounted as such, the rest as clipped.
-    unclipped = valid[hit, np.arange(5000)].all(axis=1)
+    unclipped = valid[hit, np.arange(5000)]
     assert np.median(robust.gloss[unclipped]) == pytest.approx(0.6, rel=0.1)
     assert np.mean(robust.highlight[unclipped] >= 1) > 0.95
     assert np.all(robust.saturated[~unclipped] >= 1)

@@ -622,9 +622,9 @@ def gradients_from_normals(
                 "give a mask of the same (H, W) shape"
             )
         m = m.astype(bool) if m.dtype == bool else (np.nan_to_num(m) != 0)
-    nx = n[..., 0].astype(np.float64)
-    ny = n[..., 1].astype(np.float64)
-    nz = n[..., 2].astype(np.float64)
+    nx = n[..., 0].astype(np.float32)
+    ny = n[..., 1].astype(np.float32)
+    nz = n[..., 2].astype(np.float32)
     den = np.hypot(nx, ny)
     den /= max_slope
     np.maximum(den, nz, out=den)  # NaN propagates
@@ -637,4 +637,4 @@ def gradients_from_normals(
         bad |= ~m
     p[bad] = 0.0
     q[bad] = 0.0
-    return p.astype(np.float32), q.astype(np.float32)
+    return p, q

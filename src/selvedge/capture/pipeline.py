@@ -147,9 +147,8 @@ def _solve_tiles(
     clip_code = saturation * top if stack.dtype.kind != "f" else np.inf
     scale = None
     if intensities is not None:
-        scale = (1.0 / intensities[:, :C] if C == 3 else 1.0 / intensities.mean(axis=1, keepdims=True)).astype(
-            np.float32
-        )[:, None, :]
+        gains = intensities[:, :C] if C == 3 else intensities.mean(axis=1, keepdims=True)
+        scale = np.ascontiguousarray((1.0 / gains).T.astype(np.float32)[:, :, None])  # (C, K, 1)
     out = {
         "normals": np.full((H, W, 3), np.nan, np.float32),
         "albedo": np.zeros((H, W, C), np.float32),
@@ -173,11 +172,20 @@ def _solve_tiles(
             if select.size == 0:
                 return
             raw = raw[:, select]
-        values = lut[raw] if lut is not None else raw.astype(np.float32)
+        # Channel planes (C, K, n) for the solvers, converted to linear float in one pass.
+        planar = np.moveaxis(raw, 2, 0)
+        if lut is not None and srgb:
+            values = lut[planar]
+        else:
+            values = planar.astype(np.float32)
+            if top != 1.0:
+                values *= np.float32(1.0 / top)
         if scale is not None:
-            values = values * scale
-        valid = raw < clip_code
-        solution = solve(values, lights, valid=None if valid.all() else valid)
+            values *= scale
+        valid = None
+        if raw.max() >= clip_code:
+            valid = np.all(planar < clip_code, axis=0)
+        solution = solve(values, lights, valid=valid, channel_axis=0)
         for name in out:
             target = out[name][r0:r1].reshape((r1 - r0) * W, *out[name].shape[2:])
             source = getattr(solution, name)
@@ -195,8 +203,11 @@ def _solve_tiles(
 
 
 def _albedo_scale(albedo: np.ndarray, mask: np.ndarray | None) -> float:
-    brightest = albedo.max(axis=2)
-    values = brightest[mask] if mask is not None else brightest.ravel()
+    # A percentile of up to ~1M pixels on a regular grid is as good a white
+    # point as one of all 24M, at a fraction of the sort.
+    stride = max(1, int(np.sqrt(albedo.shape[0] * albedo.shape[1] / 1_000_000)))
+    brightest = albedo[::stride, ::stride].max(axis=2)
+    values = brightest[mask[::stride, ::stride]] if mask is not None else brightest.ravel()
     values = values[np.isfinite(values) & (values > 0)]
     if values.size == 0:
         return 1.0
@@ -339,7 +350,7 @@ def run_capture(
     if channels == 1:
         albedo = np.repeat(albedo, 3, axis=2)
     white_scale = _albedo_scale(albedo, mask)
-    albedo8 = encoding.quantize(encoding.linear_to_srgb(albedo * white_scale), np.uint8)
+    albedo8 = encoding.linear_to_srgb8(albedo * white_scale)
     if mask is not None:
         albedo8 = np.dstack([albedo8, mask.astype(np.uint8) * 255])
         albedo8[~mask, :3] = 0

@@ -1,13 +1,16 @@
 """Photometric stereo solvers: least squares (Woodham) and a robust variant.
 
-Both work on observations flattened to pixels, ``(K, N, C)``: K images, N
-pixels, C colour channels, linear intensity already divided by each light's
-intensity.  They recover one unit normal per pixel and an albedo per
-channel, from the Lambertian model ``i_kc = ρ_c max(0, l_k · n)``.
+Both work on observations flattened to pixels: K images, N pixels, C colour
+channels, linear intensity already divided by each light's intensity —
+``(K, N, C)`` by default, or any order given by ``channel_axis`` (the
+capture pipeline passes channel planes ``(C, K, N)``, ``channel_axis=0``).
+They recover one unit normal per pixel and an albedo per channel, from the
+Lambertian model ``i_kc = ρ_c max(0, l_k · n)``.
 
-All per-pixel work is vectorised: the 3×3 normal equations of every pixel
-are assembled with matrix products over the light axis and solved in
-closed form (adjugate / determinant), never in a Python loop over pixels.
+All per-pixel work is vectorised over channel planes: the 3×3 normal
+equations of every pixel are assembled with matrix products over the light
+axis and solved in closed form (adjugate / determinant), never in a Python
+loop over pixels.
 """
 
 from __future__ import annotations
@@ -16,10 +19,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-#: Observations with predicted shading l·n below this are treated as
-#: attached shadow: they carry no information about n in the linear model.
-ATTACHED_SHADOW = 0.02
 
 
 @dataclass(frozen=True)
@@ -36,10 +35,10 @@ class StereoSolution:
         RMS of the model residual over the observations used, relative to the
         pixel's mean albedo (so it is comparable between dark and light yarns).
     used : ndarray, shape (N,)
-        Number of images whose observation was used (all channels counted as one).
+        Number of images whose observation was used.
     shadowed, highlight, saturated : ndarray, shape (N,)
-        Number of images discounted per pixel as shadowed (too dark for the
-        model), highlight (too bright: specular), or clipped by the sensor.
+        Number of images discounted per pixel as shadowed (darker than the
+        model), highlight (brighter: specular), or clipped by the sensor.
     gloss : ndarray, shape (N,)
         Strength of the brightest discounted highlight above the Lambertian
         prediction, in the same linear units as the observations (0 where none).
@@ -66,24 +65,36 @@ def _truncated_rms(cut: float) -> float:
     return math.sqrt(max(1.0 - 2.0 * cut * density / inside, 1e-6))
 
 
-def _check(observations: np.ndarray, lights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _planes(
+    observations: np.ndarray, lights: np.ndarray, valid: np.ndarray | None, channel_axis: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Validate and return channel planes (C, K, N) float32, lights (K, 3), usable (K, N) or None."""
     obs = np.asarray(observations)
     if obs.ndim == 2:
-        obs = obs[..., None]
-    if obs.ndim != 3:
+        obs = obs[None]
+    elif obs.ndim == 3:
+        obs = np.moveaxis(obs, channel_axis, 0)
+    else:
         raise ValueError(
             f"observations must have shape (K, N) or (K, N, C), got {obs.shape}; flatten the images first"
         )
+    planes = np.ascontiguousarray(obs, dtype=np.float32)
+    C, K, N = planes.shape
     L = np.asarray(lights, dtype=np.float64)
     if L.ndim != 2 or L.shape[1] != 3:
         raise ValueError(f"lights must have shape (K, 3), got {L.shape}")
-    if L.shape[0] != obs.shape[0]:
-        raise ValueError(
-            f"{obs.shape[0]} images but {L.shape[0]} lights; give one light direction per image"
-        )
-    if L.shape[0] < 3:
-        raise ValueError(f"photometric stereo needs at least 3 images, got {L.shape[0]}")
-    return obs.astype(np.float32, copy=False), L
+    if L.shape[0] != K:
+        raise ValueError(f"{K} images but {L.shape[0]} lights; give one light direction per image")
+    if K < 3:
+        raise ValueError(f"photometric stereo needs at least 3 images, got {K}")
+    usable = None
+    if valid is not None:
+        usable = np.asarray(valid, bool)
+        if usable.shape != (K, N):
+            raise ValueError(f"valid must have shape (K, N) = ({K}, {N}), got {usable.shape}")
+        if usable.all():
+            usable = None
+    return planes, L, usable
 
 
 def _outer_products(lights: np.ndarray) -> np.ndarray:
@@ -127,29 +138,6 @@ def _normalise(vectors: np.ndarray) -> np.ndarray:
     return unit.astype(np.float32)
 
 
-def _weighted_normals(
-    obs: np.ndarray, weights: np.ndarray, albedo: np.ndarray, outer: np.ndarray, lights32: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Normals minimising Σ_kc w_kc (i_kc − ρ_c l_k·m)² for fixed albedo ρ, then unit length.
-
-    weights (K, N, C), albedo (N, C).  Returns normals (N, 3) and conditioning (N,).
-    """
-    w_rho2 = np.einsum("knc,nc->kn", weights, albedo * albedo, optimize=True)
-    w_rho_i = np.einsum("knc,nc->kn", weights * obs, albedo, optimize=True)
-    gram = w_rho2.T @ outer  # (N, 6)
-    rhs = w_rho_i.T @ lights32  # (N, 3)
-    m, conditioning = _solve_symmetric(gram, rhs)
-    return _normalise(m), conditioning
-
-
-def _albedo_for(obs: np.ndarray, weights: np.ndarray, shading: np.ndarray) -> np.ndarray:
-    """Per-channel least-squares albedo ρ_c = Σ w s i / Σ w s² for shading s = l·n (K, N)."""
-    num = np.einsum("knc,kn->nc", weights * obs, shading, optimize=True)
-    den = np.einsum("knc,kn->nc", weights, shading * shading, optimize=True)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(den > 0, num / den, 0.0).astype(np.float32)
-
-
 def _plane_albedo(planes: np.ndarray, weights: np.ndarray, shading: np.ndarray) -> np.ndarray:
     """Per-channel albedo (C, N): ρ_c = Σ_k w s i_kc / Σ_k w s² for channel planes (C, K, N)."""
     ws = weights * shading
@@ -159,18 +147,39 @@ def _plane_albedo(planes: np.ndarray, weights: np.ndarray, shading: np.ndarray) 
         return np.where(den > 0, num / den, 0.0).astype(np.float32)
 
 
-def _residual_rms(obs, weights, albedo, shading) -> np.ndarray:
-    predicted = shading[..., None] * albedo[None]
-    err = weights * (obs - predicted) ** 2
-    count = weights.sum(axis=(0, 2))
-    mean_albedo = np.maximum(albedo.mean(axis=1), 1e-6)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rms = np.sqrt(err.sum(axis=(0, 2)) / np.maximum(count, 1))
-    return (rms / mean_albedo).astype(np.float32)
+def _squared_residual(planes: np.ndarray, shading: np.ndarray, albedo: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Σ_c (i_kc − ρ_c s_k)² and Σ_c (i_kc − ρ_c s_k), each (K, N), for shading s (K, N) and albedo (C, N)."""
+    square = np.zeros(shading.shape, np.float32)
+    signed = np.zeros(shading.shape, np.float32)
+    for plane, rho in zip(planes, albedo):
+        r = plane - shading * rho
+        square += r * r
+        signed += r
+    return square, signed
+
+
+def _solution(normals, albedo, rms, used, *, shadowed=None, highlight=None, saturated=None, gloss=None):
+    N = normals.shape[0]
+    zeros = np.zeros(N, np.int32)
+    mean_albedo = np.maximum(albedo.mean(axis=0), 1e-6)
+    return StereoSolution(
+        normals=normals,
+        albedo=np.ascontiguousarray(albedo.T),
+        residual=(rms / mean_albedo).astype(np.float32),
+        used=used.astype(np.int32),
+        shadowed=zeros if shadowed is None else shadowed.astype(np.int32),
+        highlight=zeros if highlight is None else highlight.astype(np.int32),
+        saturated=zeros if saturated is None else saturated.astype(np.int32),
+        gloss=np.zeros(N, np.float32) if gloss is None else gloss.astype(np.float32),
+    )
 
 
 def solve_least_squares(
-    observations: np.ndarray, lights: np.ndarray, *, valid: np.ndarray | None = None
+    observations: np.ndarray,
+    lights: np.ndarray,
+    *,
+    valid: np.ndarray | None = None,
+    channel_axis: int = -1,
 ) -> StereoSolution:
     """Woodham's photometric stereo: exact inverse for 3 lights, least squares for more.
 
@@ -185,9 +194,11 @@ def solve_least_squares(
         Linear intensities, divided by each light's intensity.
     lights : ndarray, shape (K, 3)
         Unit vectors toward the lights.
-    valid : ndarray of bool, shape (K, N[, C]), optional
-        Observations to use (e.g. not saturated); all by default.  Pixels
-        left with fewer than three usable images are NaN.
+    valid : ndarray of bool, shape (K, N), optional
+        Observations to use (e.g. not saturated in any channel); all by
+        default.  Pixels left with fewer than three usable images are NaN.
+    channel_axis : int
+        Axis of ``observations`` that holds the colour channels.
 
     Returns
     -------
@@ -198,57 +209,35 @@ def solve_least_squares(
     R. J. Woodham, "Photometric method for determining surface orientation
     from multiple images", Optical Engineering 19(1), 1980.
     """
-    obs, L = _check(observations, lights)
-    K, N, C = obs.shape
-    zeros = np.zeros(N, np.int32)
-    if valid is not None:
-        valid = np.asarray(valid, bool).reshape(K, N, -1)
-        if valid.all():
-            valid = None
-    if valid is None:
-        # Everything follows from b_c = Lᵀ i_c (one BLAS product) and G = LᵀL:
+    planes, L, usable = _planes(observations, lights, valid, channel_axis)
+    C, K, N = planes.shape
+    lights32 = L.astype(np.float32)
+    if usable is None:
+        # Everything follows from b_c = Lᵀ i_c (BLAS products) and G = LᵀL:
         # t_c = G⁻¹ b_c, ρ_c = n·b_c / nᵀGn, |i − ρLn|² = |i|² − 2ρ n·b + ρ² nᵀGn.
-        gram = L.T @ L
-        b = (L.T.astype(np.float32) @ obs.reshape(K, N * C)).reshape(3, N, C)
-        t = np.linalg.inv(gram).astype(np.float32) @ b.sum(axis=2)
-        normals = _normalise(t.T)
-        n = np.nan_to_num(normals)
-        nb = np.einsum("nj,jnc->nc", n, b, optimize=True)
-        ngn = np.einsum("nj,jk,nk->n", n, gram.astype(np.float32), n, optimize=True)
+        gram = (L.T @ L).astype(np.float32)
+        b = [lights32.T @ plane for plane in planes]  # C × (3, N)
+        normals = _normalise((np.linalg.inv(gram) @ sum(b)).T)
+        n = np.nan_to_num(normals).T  # (3, N)
+        ngn = (n * (gram @ n)).sum(axis=0)
+        nb = np.stack([(n * bc).sum(axis=0) for bc in b])  # (C, N)
         with np.errstate(divide="ignore", invalid="ignore"):
-            albedo = np.where(ngn[:, None] > 0, nb / ngn[:, None], 0.0).astype(np.float32)
-        energy = np.einsum("knc,knc->nc", obs, obs, optimize=True)
-        sq = np.maximum(energy - 2 * albedo * nb + albedo * albedo * ngn[:, None], 0.0)
-        mean_albedo = np.maximum(albedo.mean(axis=1), 1e-6)
-        residual = (np.sqrt(sq.sum(axis=1) / (K * C)) / mean_albedo).astype(np.float32)
-        used = np.full(N, K, np.int32)
-        saturated = zeros
-    else:
-        valid = np.broadcast_to(valid, obs.shape)
-        # One weight per image and pixel: an observation is used only when all channels are.
-        image_ok = valid.all(axis=2).astype(np.float32)
-        lights32 = L.astype(np.float32)
-        gram = image_ok.T @ _outer_products(L)
-        rhs = (image_ok[..., None] * obs).sum(axis=2).T @ lights32
-        m, _ = _solve_symmetric(gram, rhs)
-        normals = _normalise(m)
-        used = image_ok.sum(axis=0).astype(np.int32)
-        normals[used < 3] = np.nan
-        weights = np.broadcast_to(image_ok[..., None], obs.shape).astype(np.float32)
-        shading = lights32 @ np.nan_to_num(normals).T  # (K, N)
-        albedo = _albedo_for(obs, weights, shading)
-        residual = _residual_rms(obs, weights, albedo, shading)
-        saturated = (K - used).astype(np.int32)
-    return StereoSolution(
-        normals=normals,
-        albedo=albedo,
-        residual=residual,
-        used=used,
-        shadowed=zeros.copy(),
-        highlight=zeros.copy(),
-        saturated=saturated,
-        gloss=np.zeros(N, np.float32),
-    )
+            albedo = np.where(ngn > 0, nb / ngn, 0.0).astype(np.float32)
+        energy = np.stack([(plane * plane).sum(axis=0) for plane in planes])
+        square = np.maximum(energy - 2 * albedo * nb + albedo * albedo * ngn, 0.0)
+        rms = np.sqrt(square.sum(axis=0) / (K * C))
+        return _solution(normals, albedo, rms, np.full(N, K))
+    weights = usable.astype(np.float32)
+    grey = planes.sum(axis=0)
+    m, _ = _solve_symmetric(weights.T @ _outer_products(L), (weights * grey).T @ lights32)
+    normals = _normalise(m)
+    used = usable.sum(axis=0)
+    normals[used < 3] = np.nan
+    shading = lights32 @ np.nan_to_num(normals).T  # (K, N)
+    albedo = _plane_albedo(planes, weights, shading)
+    square, _ = _squared_residual(planes, shading, albedo)
+    rms = np.sqrt((square * weights).sum(axis=0) / np.maximum(used * C, 1))
+    return _solution(normals, albedo, rms, used, saturated=K - used)
 
 
 def solve_robust(
@@ -256,11 +245,11 @@ def solve_robust(
     lights: np.ndarray,
     *,
     valid: np.ndarray | None = None,
+    channel_axis: int = -1,
     iterations: int = 3,
     threshold: float = 1.5,
     noise_floor: float = 0.004,
     trim: float = 0.3,
-    bright_threshold: float | None = None,
     min_shading: float = 0.1,
 ) -> StereoSolution:
     """Photometric stereo that discounts shadowed, saturated and specular observations.
@@ -271,18 +260,21 @@ def solve_robust(
     are darker than the model, highlights brighter.  The solver
 
     1. starts from a trimmed estimate: per pixel, the darkest and brightest
-       ``trim`` fraction of the images (by total intensity) and any saturated
-       observation are left out, and least squares is solved on the rest;
+       ``trim`` fraction of the images (by total intensity; at least three
+       kept) and any saturated observation are left out, and least squares
+       is solved on the rest;
     2. iterates: predict ``ρ_c max(0, l·n)``, estimate the pixel's residual
-       scale robustly (median absolute residual of the used observations,
-       floored by ``noise_floor`` times the albedo), keep the observations whose
-       residual is within ``threshold`` scales and whose shading is clearly
-       positive, and re-solve the normal (jointly over channels, albedo fixed)
-       and the albedo (per channel, normal fixed).
+       scale (RMS over the accepted images, corrected for the truncation at
+       the threshold so it does not shrink pass after pass, floored by
+       ``noise_floor`` times the albedo), accept the images whose residual
+       is within ``threshold`` scales and whose shading exceeds
+       ``min_shading``, and re-solve the normal (jointly over channels,
+       albedo fixed) and the albedo (per channel, normal fixed).
 
-    Each observation is accepted or rejected per channel, so a defect in
-    one channel (e.g. an 8-bit value that wrapped around) does not cost the
-    other two.  Highlights that were discounted give the gloss strength.
+    An image is accepted or rejected as a whole at each pixel, so a defect
+    in any one channel (e.g. an 8-bit value that wrapped around) rejects it.
+    Rejected images brighter than the model are highlights; their excess
+    gives the gloss strength.
 
     Parameters
     ----------
@@ -290,8 +282,10 @@ def solve_robust(
         Linear intensities divided by each light's intensity; K >= 4.
     lights : ndarray, shape (K, 3)
         Unit vectors toward the lights.
-    valid : ndarray of bool, shape (K, N[, C]), optional
+    valid : ndarray of bool, shape (K, N), optional
         False for observations known to be unusable (saturated).
+    channel_axis : int
+        Axis of ``observations`` that holds the colour channels.
     iterations : int
         Reweighting passes after the trimmed start.
     threshold : float
@@ -300,6 +294,9 @@ def solve_robust(
         Least residual scale, as a fraction of the pixel's albedo.
     trim : float
         Fraction of darkest and of brightest images left out of the start.
+    min_shading : float
+        Observations predicted darker than this (l·n) are treated as attached
+        shadow: near the terminator the Lambertian model is least reliable.
 
     Returns
     -------
@@ -307,31 +304,22 @@ def solve_robust(
 
     References
     ----------
-    A. Hertzmann's and others' outlier-rejection photometric stereo is
-    surveyed in B. Shi et al., "A benchmark dataset and evaluation for
+    Outlier-rejecting photometric stereo is surveyed with the DiLiGenT
+    benchmark in B. Shi et al., "A benchmark dataset and evaluation for
     non-Lambertian and uncalibrated photometric stereo", IEEE TPAMI 41(2),
-    2019 (the DiLiGenT benchmark); the per-pixel reweighting here follows
-    iteratively reweighted least squares (P. J. Huber, "Robust Statistics",
-    Wiley, 1981) with hard rejection of outliers by sign.
+    2019.  The reweighting is iteratively reweighted least squares with
+    hard rejection (P. J. Huber, "Robust Statistics", Wiley, 1981).
     """
-    obs, L = _check(observations, lights)
-    K, N, C = obs.shape
+    planes, L, usable = _planes(observations, lights, valid, channel_axis)
+    C, K, N = planes.shape
     if K < 4:
         raise ValueError(
             f"the robust solver needs at least 4 images to discount outliers, got {K}; use method 'ls'"
         )
     lights32 = L.astype(np.float32)
     outer = _outer_products(L)
-    if valid is None:
+    if usable is None:
         usable = np.ones((K, N), bool)
-    else:
-        usable = np.broadcast_to(np.asarray(valid, bool).reshape(K, N, -1), obs.shape).all(axis=2)
-    # Channel planes (C, K, N): every reduction below runs over whole planes,
-    # not over a short innermost axis (which numpy does slowly).
-    planes = np.ascontiguousarray(np.moveaxis(obs, 2, 0))
-    # An image is accepted or rejected as a whole at each pixel (weights (K, N)):
-    # a defect in any channel rejects it, and the per-pixel work stays on
-    # (K, N) planes.
     grey = planes.sum(axis=0)  # (K, N)
 
     # 1. Trimmed start: rank images by total intensity per pixel.
@@ -352,13 +340,7 @@ def solve_robust(
     for step in range(iterations + 1):
         lit = shading > min_shading
         positive = np.maximum(shading, 0.0)
-        # Residual of each image over channels, relative to the pixel's albedo.
-        square = np.zeros((K, N), np.float32)
-        signed = np.zeros((K, N), np.float32)
-        for c in range(C):
-            r = planes[c] - positive * albedo[c]
-            square += r * r
-            signed += r
+        square, signed = _squared_residual(planes, positive, albedo)
         rho2 = np.maximum((albedo * albedo).sum(axis=0), 1e-12)  # (N,)
         error = np.sqrt(square / rho2)
         accepted = weights > 0
@@ -386,14 +368,9 @@ def solve_robust(
     highlight = rejected & bright
     shadowed = rejected & ~bright
     excess = np.where(highlight, signed / C, 0.0).max(axis=0)
-    rms = np.sqrt((error * error * weights).sum(axis=0) / np.maximum(n_used, 1) / C) * np.sqrt(rho2)
-    return StereoSolution(
-        normals=normals,
-        albedo=np.ascontiguousarray(albedo.T),
-        residual=(rms / np.maximum(albedo.mean(axis=0), 1e-6)).astype(np.float32),
-        used=n_used.astype(np.int32),
-        shadowed=shadowed.sum(axis=0).astype(np.int32),
-        highlight=highlight.sum(axis=0).astype(np.int32),
-        saturated=(~usable).sum(axis=0).astype(np.int32),
-        gloss=np.maximum(excess, 0.0).astype(np.float32),
+    rms = np.sqrt((square * weights).sum(axis=0) / np.maximum(n_used * C, 1))
+    return _solution(
+        normals, albedo, rms, n_used,
+        shadowed=shadowed.sum(axis=0), highlight=highlight.sum(axis=0),
+        saturated=(~usable).sum(axis=0), gloss=np.maximum(excess, 0.0),
     )

@@ -41,8 +41,26 @@ def decode_lut(dtype: np.dtype, *, srgb: bool = False) -> np.ndarray | None:
 
 def quantize(values: np.ndarray, dtype: np.dtype) -> np.ndarray:
     """Round values in [0, 1] to the integer type ``dtype`` (clipping first; NaN becomes 0)."""
-    top = np.iinfo(dtype).max
-    return np.rint(np.clip(np.nan_to_num(values, nan=0.0), 0.0, 1.0) * top).astype(dtype)
+    top = np.float32(np.iinfo(dtype).max)
+    scaled = np.multiply(values, top, dtype=np.float32)
+    np.fmax(scaled, 0.0, out=scaled)  # fmax also maps NaN to 0
+    np.fmin(scaled, top, out=scaled)
+    scaled += np.float32(0.5)  # round half up: the values are non-negative
+    return scaled.astype(dtype)
+
+
+#: Linear value -> 8-bit sRGB code, indexed by the linear value in 1/65535 steps.
+#: 16-bit linear steps resolve every 8-bit sRGB code (the darkest step is 20 of them).
+_SRGB8_FROM_LINEAR16 = None
+
+
+def linear_to_srgb8(values: np.ndarray) -> np.ndarray:
+    """Linear values (clipped to [0, 1]) to 8-bit sRGB codes, through a table."""
+    global _SRGB8_FROM_LINEAR16
+    if _SRGB8_FROM_LINEAR16 is None:
+        codes = np.arange(65536, dtype=np.float32) / 65535.0
+        _SRGB8_FROM_LINEAR16 = quantize(linear_to_srgb(codes), np.uint8)
+    return _SRGB8_FROM_LINEAR16[quantize(values, np.uint16)]
 
 
 def encode_normals(normals: np.ndarray, *, mask: np.ndarray | None = None, dtype=np.uint16) -> np.ndarray:
