@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from selvedge import __version__
 from selvedge.capture import integration, planning, quality, report, solvers
@@ -195,7 +196,9 @@ def _solve_tiles(
                 target[select] = source
 
     done = 0
-    with ThreadPoolExecutor(_workers()) as pool:
+    # The tiles already keep every core busy: BLAS threads inside them would
+    # only compete for the same cores.
+    with threadpool_limits(limits=1, user_api="blas"), ThreadPoolExecutor(_workers()) as pool:
         for _ in pool.map(work, starts):
             done += 1
             progress("solve", done, len(starts))
@@ -293,6 +296,45 @@ def run_capture(
     assessment = planning.assess_layout(lights, names=spec.names)
     warnings.extend(assessment.warnings)
 
+    # Maps are encoded on a writer pool as soon as each is ready, overlapping
+    # the encoding (single-threaded in OpenCV) with the rest of the work.
+    with atomic_directory(output, overwrite=overwrite) as staging, ThreadPoolExecutor(_workers()) as writer:
+        pending = []
+
+        def save(write: Callable, name: str, data: np.ndarray) -> None:
+            pending.append(writer.submit(write, staging / name, data))
+
+        record = _capture_into(
+            staging, save, spec, lights, assessment, warnings, mask, method, integration_method,
+            height, width, max_pixels, progress,
+        )
+        for future in pending:
+            future.result()
+        record["elapsed_s"] = round(time.perf_counter() - started, 3)
+        record_text = json.dumps(record, indent=2, allow_nan=False, default=_json_default)
+        (staging / "capture.json").write_text(record_text, encoding="utf-8")
+    progress("write", 1, 1)
+    return CaptureResult(output=output, record=record, warnings=warnings)
+
+
+def _capture_into(
+    staging: Path,
+    save: Callable[[Callable, str, np.ndarray], None],
+    spec: CaptureSpec,
+    lights: np.ndarray,
+    assessment: planning.LayoutAssessment,
+    warnings: list[str],
+    mask: np.ndarray | None,
+    method: str,
+    integration_method: str,
+    height: int,
+    width: int,
+    max_pixels: int | None,
+    progress: Progress,
+) -> dict[str, Any]:
+    """Solve, integrate and hand each map to ``save``; returns the capture record."""
+    K = len(lights)
+    folder = spec.folder
     stack = _load_stack(spec, height, width, max_pixels=max_pixels, progress=progress)
     channels = stack.shape[3]
     saturation = spec.saturation if spec.saturation is not None else DEFAULT_SATURATION
@@ -319,6 +361,8 @@ def run_capture(
             "they are flat in the maps"
         )
         normals[region & ~solved_px] = (0.0, 0.0, 1.0)
+    normal16 = encoding.encode_normals(normals, mask=mask)
+    save(write_png, "normal.png", normal16)
     stats = quality.summary_statistics(
         residual=solved["residual"][region],
         used=solved["used"][region],
@@ -338,14 +382,6 @@ def run_capture(
             "images may not match (check the light file and the image order)"
         )
 
-    progress("integrate", 0, 1)
-    p, q = integration.gradients_from_normals(normals, mask=mask)
-    height_map = integration.integrate_gradients(p, q, method=integration_method, mask=mask)
-    progress("integrate", 1, 1)
-    if mask is not None:
-        p = np.where(mask, p, np.nan).astype(np.float32)
-        q = np.where(mask, q, np.nan).astype(np.float32)
-
     albedo = solved["albedo"]
     if channels == 1:
         albedo = np.repeat(albedo, 3, axis=2)
@@ -354,15 +390,29 @@ def run_capture(
     if mask is not None:
         albedo8 = np.dstack([albedo8, mask.astype(np.uint8) * 255])
         albedo8[~mask, :3] = 0
-    normal16 = encoding.encode_normals(normals, mask=mask)
-    height16, height_range = encoding.encode_height(height_map, mask=mask)
+    save(write_png, "albedo.png", albedo8)
     # Highlights are often brighter than white: compress so strong ones stay distinguishable.
     gloss8 = encoding.quantize(1.0 - np.exp(-solved["gloss"] * white_scale), np.uint8)
+    if mask is not None:
+        gloss8[~mask] = 0
+    save(write_png, "gloss.png", gloss8)
     confidence8 = encoding.quantize(
         quality.confidence_channels(solved["residual"], solved["used"], K, mask=mask), np.uint8
     )
+    save(write_png, "confidence.png", confidence8)
+
+    progress("integrate", 0, 1)
+    p, q = integration.gradients_from_normals(normals, mask=mask)
+    height_map = integration.integrate_gradients(p, q, method=integration_method, mask=mask)
+    progress("integrate", 1, 1)
     if mask is not None:
-        gloss8[~mask] = 0
+        p = np.where(mask, p, np.nan).astype(np.float32)
+        q = np.where(mask, q, np.nan).astype(np.float32)
+    height16, height_range = encoding.encode_height(height_map, mask=mask)
+    save(write_png, "height.png", height16)
+    for name, data in (("height.tif", height_map), ("p.tif", p), ("q.tif", q)):
+        save(write_tiff, name, data)
+    progress("write", 0, 1)
 
     tilts, slants = tilt_slant_from_direction(lights)
     pixel_size = spec.pixel_size_mm
@@ -433,48 +483,30 @@ def run_capture(
         "environment": {"python": platform.python_version(), "machine": platform.machine()},
     }
 
-    progress("write", 0, 1)
-    with atomic_directory(output, overwrite=overwrite) as staging:
-        jobs: list[tuple[Callable, tuple]] = [
-            (write_png, (staging / "albedo.png", albedo8)),
-            (write_png, (staging / "normal.png", normal16)),
-            (write_png, (staging / "height.png", height16)),
-            (write_png, (staging / "gloss.png", gloss8)),
-            (write_png, (staging / "confidence.png", confidence8)),
-            (write_tiff, (staging / "height.tif", height_map)),
-            (write_tiff, (staging / "p.tif", p)),
-            (write_tiff, (staging / "q.tif", q)),
-        ]
-        with ThreadPoolExecutor(_workers()) as pool:
-            for future in [pool.submit(fn, *args) for fn, args in jobs]:
-                future.result()
-        record["elapsed_s"] = round(time.perf_counter() - started, 3)
-        previews = {
-            "albedo": _preview(albedo8),
-            "normal": _preview(normal16),
-            "height": _preview(height16),
-            "gloss": _preview(gloss8),
-            "confidence": _preview(confidence8),
-        }
-        html = report.render_report(
-            {
-                **record,
-                "input": record["input"]["folder"],
-                "format": spec.format,
-                "date": record["created"],
-                "image_size": [width, height],
-                "lights_assessment": assessment,
-                "light_names": spec.names,
-            },
-            images=previews,
-            lights=lights,
-            residual_histogram=quality.residual_histogram(solved["residual"][region]),
-            warnings=warnings,
-        )
-        (staging / "report.html").write_text(html, encoding="utf-8")
-        (staging / "capture.json").write_text(json.dumps(record, indent=2, allow_nan=False, default=_json_default), encoding="utf-8")
-    progress("write", 1, 1)
-    return CaptureResult(output=output, record=record, warnings=warnings)
+    previews = {
+        "albedo": _preview(albedo8),
+        "normal": _preview(normal16),
+        "height": _preview(height16),
+        "gloss": _preview(gloss8),
+        "confidence": _preview(confidence8),
+    }
+    html = report.render_report(
+        {
+            **record,
+            "input": record["input"]["folder"],
+            "format": spec.format,
+            "date": record["created"],
+            "image_size": [width, height],
+            "lights_assessment": assessment,
+            "light_names": spec.names,
+        },
+        images=previews,
+        lights=lights,
+        residual_histogram=quality.residual_histogram(solved["residual"][region]),
+        warnings=warnings,
+    )
+    (staging / "report.html").write_text(html, encoding="utf-8")
+    return record
 
 
 def _json_default(value: Any) -> Any:

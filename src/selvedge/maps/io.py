@@ -91,19 +91,19 @@ def _sniff_format(head: bytes) -> str | None:
     return None
 
 
-def _probe_png(data: bytes, path: Path) -> ImageInfo:
-    if len(data) < 33 or data[12:16] != b"IHDR":
+def _probe_png(head: bytes, tail: bytes, path: Path) -> ImageInfo:
+    if len(head) < 33 or head[12:16] != b"IHDR":
         raise InputError(f"{path}: not a valid PNG (no IHDR header); re-export the image")
-    width, height, depth, colour = struct.unpack(">IIBB", data[16:26])
+    width, height, depth, colour = struct.unpack(">IIBB", head[16:26])
     channels = {0: 1, 2: 3, 3: 3, 4: 2, 6: 4}.get(colour)
     if channels is None:
         raise InputError(f"{path}: PNG colour type {colour} is not valid")
-    if not data.rstrip(b"\x00").endswith(b"IEND\xaeB`\x82"):
+    if not tail.rstrip(b"\x00").endswith(b"IEND\xaeB`\x82"):
         raise InputError(f"{path}: PNG is truncated (no IEND chunk); copy the file again")
     return ImageInfo(width, height, channels, depth if colour != 3 else 8, "png")
 
 
-def _probe_jpeg(data: bytes, path: Path) -> ImageInfo:
+def _probe_jpeg(data: bytes, tail: bytes, path: Path) -> ImageInfo:
     pos = 2
     sof = {0xC0, 0xC1, 0xC2, 0xC3, 0xC5, 0xC6, 0xC7, 0xC9, 0xCA, 0xCB, 0xCD, 0xCE, 0xCF}
     while pos + 4 <= len(data):
@@ -121,7 +121,7 @@ def _probe_jpeg(data: bytes, path: Path) -> ImageInfo:
             if pos + 10 > len(data):
                 break
             depth, height, width, channels = struct.unpack(">BHHB", data[pos + 4 : pos + 10])
-            if not data.rstrip(b"\x00").endswith(b"\xff\xd9"):
+            if not tail.rstrip(b"\x00").endswith(b"\xff\xd9"):
                 raise InputError(f"{path}: JPEG is truncated (no end marker); copy the file again")
             return ImageInfo(width, height, channels, depth, "jpeg")
         pos += 2 + length
@@ -157,15 +157,21 @@ def probe_image(path: Path) -> ImageInfo:
     try:
         with open(path, "rb") as handle:
             head = handle.read(64)
+            kind = _sniff_format(head)
+            if kind == "jpeg":
+                # Frame headers may follow long metadata segments: scan from the start.
+                head = head + handle.read(1 << 20)
+            size = handle.seek(0, os.SEEK_END)
+            # Trailing zero padding is tolerated; 4 KiB of it is plenty.
+            handle.seek(max(0, size - 4096))
+            tail = handle.read()
     except OSError as exc:
         raise InputError(f"{path}: cannot be read ({exc.strerror})") from None
-    kind = _sniff_format(head)
     if kind is None:
         raise InputError(f"{path}: not a PNG, JPEG or TIFF image")
     if kind == "tiff":
         return _probe_tiff(path)
-    data = path.read_bytes()
-    return _probe_png(data, path) if kind == "png" else _probe_jpeg(data, path)
+    return _probe_png(head, tail, path) if kind == "png" else _probe_jpeg(head, tail, path)
 
 
 def read_image(
