@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from selvedge.capture.lights import direction_from_tilt_slant
-from selvedge.maps.io import write_png
+from selvedge.maps.io import read_image, write_png
 
 from .conftest import dome_normals, render_lambert, write_toml_capture
 
@@ -233,3 +233,31 @@ def test_lights_plan_and_check(tmp_path):
     folder = small_capture(tmp_path / "cap", count=8)
     check = run("lights", "check", folder, "--json")
     assert check.returncode == 0 and '"noise_amplification"' in check.stdout
+
+
+def test_mask_of_another_size(tmp_path):
+    folder = small_capture(tmp_path / "cap")
+    write_png(folder / "mask.png", np.full((10, 10), 255, np.uint8))
+    text = (folder / "capture.toml").read_text().replace("version = 1", 'version = 1\nmask = "mask.png"', 1)
+    (folder / "capture.toml").write_text(text)
+    expect_capture_error(tmp_path, folder, "give a mask of the images' size")
+
+
+def test_mixed_bit_depths(tmp_path):
+    folder = small_capture(tmp_path / "cap")
+    image = read_image(folder / "img_01.png")
+    write_png(folder / "img_01.png", (image >> 8).astype(np.uint8))
+    expect_capture_error(tmp_path, folder, "same bit depth")
+
+
+def test_synth_then_demo(tmp_path):
+    result = run("synth", tmp_path / "twill", "--kind", "twill", "--size", "64", "--specular", "0.2", "--shadows")
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "twill" / "capture.toml").is_file() and (tmp_path / "twill" / "truth" / "normal.tif").is_file()
+    assert_user_error(run("synth", tmp_path / "x", "--kind", "velvet"), "unknown kind")
+    demo = run("demo", tmp_path / "demo")
+    assert demo.returncode == 0, demo.stderr
+    assert "mean normal error vs ground truth" in demo.stdout
+    error = float(demo.stdout.split("ground truth")[1].split("°")[0])
+    assert error < 1.5
+    assert (tmp_path / "demo" / "maps" / "report.html").is_file()
