@@ -143,7 +143,8 @@ def integrate(
     region_valid = np.isfinite(normals).all(axis=2)
     region = region_valid if region is None else (region & region_valid)
     p, q = gradients_from_normals(np.nan_to_num(normals, nan=0.0), mask=region)
-    height = integrate_gradients(p, q, method=chosen, mask=None if chosen != "masked" and region.all() else region)
+    with console.status(f"Integrating {normals.shape[1]}x{normals.shape[0]} normals ({chosen})"):
+        height = integrate_gradients(p, q, method=chosen, mask=None if chosen != "masked" and region.all() else region)
     with atomic_file(output) as staging:
         write_tiff(staging, height)
     finite = height[np.isfinite(height)]
@@ -250,6 +251,9 @@ def synth(
     size: Annotated[int, typer.Option(help="Image width and height in pixels.")] = 256,
     lights: Annotated[int, typer.Option(help="Number of lights (a ring).")] = 8,
     slant: Annotated[float, typer.Option(help="Slant of the lights, degrees.")] = 45.0,
+    lights_file: Annotated[
+        Optional[Path], typer.Option(help="Use these lights instead of a ring ('x y z' rows, .lp, capture folder).")
+    ] = None,
     specular: Annotated[float, typer.Option(help="Specular strength (0 = Lambertian).")] = 0.0,
     shadows: Annotated[bool, typer.Option(help="Render cast shadows.")] = False,
     noise: Annotated[float, typer.Option(help="Gaussian noise, fraction of full scale.")] = 0.0,
@@ -264,18 +268,20 @@ def synth(
         fail(f"unknown kind {kind!r}; use one of {', '.join(KINDS)}")
     if not 16 <= size <= 8192:
         fail(f"--size {size} is out of range; use 16 to 8192 pixels")
-    path = synthesize(
-        output,
-        kind=kind,
-        size=(size, size),
-        lights=default_lights(lights, slant=slant),
-        specular=specular,
-        cast_shadows=shadows,
-        noise=noise,
-        colours=colours.split(",") if colours else None,
-        seed=seed,
-        overwrite=overwrite,
-    )
+    directions = _read_lights_file(lights_file)[0] if lights_file is not None else default_lights(lights, slant=slant)
+    with console.status(f"Synthesising a {size}x{size} {kind} under {len(directions)} lights"):
+        path = synthesize(
+            output,
+            kind=kind,
+            size=(size, size),
+            lights=directions,
+            specular=specular,
+            cast_shadows=shadows,
+            noise=noise,
+            colours=colours.split(",") if colours else None,
+            seed=seed,
+            overwrite=overwrite,
+        )
     out.print(f"synthetic {kind} capture: {path}")
 
 

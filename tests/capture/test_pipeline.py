@@ -211,3 +211,19 @@ def test_capture_runs_on_a_copy_in_lp_layout(shared_data, tmp_path):
     )
     record = run_capture(folder, tmp_path / "maps").record
     assert record["input"]["format"] == "lp" and len(record["lights"]) == 12
+
+
+def test_grey_8_bit_capture(tmp_path):
+    from selvedge.capture.lights import direction_from_tilt_slant
+
+    normals, _ = dome_normals(40)
+    tilts, slants = np.arange(5) * 72.0, np.full(5, 35.0)
+    images = render_lambert(normals, np.full((40, 40, 1), 0.8), direction_from_tilt_slant(tilts, slants))[..., 0]
+    folder = write_toml_capture(tmp_path / "grey", images, tilts, slants, bit_depth=8)
+    out = tmp_path / "maps"
+    record = run_capture(folder, out).record
+    assert record["input"]["bit_depth"] == 8 and record["input"]["channels"] == 1
+    albedo = read_image(out / "albedo.png")
+    assert albedo.shape == (40, 40, 3) and np.all(albedo[..., 0] == albedo[..., 2])
+    # 8-bit quantisation limits the accuracy to about a tenth of a degree here.
+    assert angular_error_deg(decode_normals(read_image(out / "normal.png")), normals).mean() < 0.3
