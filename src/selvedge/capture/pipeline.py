@@ -63,7 +63,8 @@ def _workers() -> int:
     return max(1, min(4, os.cpu_count() or 1))
 
 
-def _check_sizes(spec: CaptureSpec, *, max_pixels: int | None) -> tuple[int, int, int, np.dtype]:
+def _check_sizes(spec: CaptureSpec, *, max_pixels: int | None) -> tuple[int, int]:
+    """(height, width) shared by every image, from their headers; refuses mismatches and oversize."""
     infos = [probe_image(path) for path in spec.images]
     first = infos[0]
     for path, info in zip(spec.images, infos):
@@ -77,7 +78,7 @@ def _check_sizes(spec: CaptureSpec, *, max_pixels: int | None) -> tuple[int, int
                 f"{path.name}: {info.width}x{info.height} has {info.pixels:,} pixels, over the limit of "
                 f"{max_pixels:,}; downscale the images or raise --max-pixels"
             )
-    return first.height, first.width, max(i.channels for i in infos), first
+    return first.height, first.width
 
 
 def _load_stack(spec: CaptureSpec, height: int, width: int, *, max_pixels, progress: Progress) -> np.ndarray:
@@ -285,7 +286,7 @@ def run_capture(
         raise InputError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
     if method == "robust" and K < 4:
         raise InputError(f"the robust solver needs at least 4 images, this capture has {K}; use --method ls")
-    height, width, _, _ = _check_sizes(spec, max_pixels=max_pixels)
+    height, width = _check_sizes(spec, max_pixels=max_pixels)
     mask = _load_mask(spec, height, width)
     if integration_method is None:
         integration_method = "masked" if mask is not None else "dct"
