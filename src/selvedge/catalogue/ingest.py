@@ -1,0 +1,325 @@
+"""Ingest: a capture folder in, a sample with its maps, derivatives and descriptors out.
+
+The capture runs into a staging folder under the catalogue's ``tmp/``; every
+file is then placed in the blob store under a journal and the rows are
+written in one transaction.  Any error part-way removes what was placed and
+leaves the catalogue as it was; a crash is cleaned by the next sweep
+(:meth:`selvedge.catalogue.store.Catalogue.sweep`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+from sqlalchemy import select
+
+from selvedge.capture.formats import read_capture_folder
+from selvedge.capture.pipeline import run_capture
+from selvedge.catalogue import descriptors, fts
+from selvedge.catalogue.metadata import normalise_metadata
+from selvedge.catalogue.models import Sample, SampleFibre, SampleFile, SampleTag
+from selvedge.catalogue.store import Catalogue
+from selvedge.errors import InputError
+from selvedge.maps import encoding, repeat, web
+from selvedge.maps.io import encode_png, read_image, read_tiff
+
+Progress = Callable[[str, int, int], None]
+
+MEDIA_TYPES = {
+    "png": "image/png", "jpg": "image/jpeg", "jpeg": "image/jpeg", "tif": "image/tiff", "tiff": "image/tiff",
+    "json": "application/json", "html": "text/html",
+}
+#: The tile is at least this many pixels on its shorter side when the capture allows.
+TILE_MIN_PX = 256
+
+
+@dataclass
+class IngestResult:
+    sample_id: str
+    name: str
+    created: bool
+    warnings: list[str] = field(default_factory=list)
+
+
+@dataclass
+class StoredFile:
+    """A file about to be stored: its role, content and description."""
+
+    role: str
+    data: bytes | None = None
+    path: Path | None = None
+    extension: str = "png"
+    width: int | None = None
+    height: int | None = None
+
+    @property
+    def media_type(self) -> str:
+        return MEDIA_TYPES.get(self.extension, "application/octet-stream")
+
+
+def source_digest(folder: Path) -> str:
+    """SHA-256 over the capture folder's own files (names and contents), so re-ingesting is detected."""
+    hasher = hashlib.sha256()
+    for path in sorted(p for p in Path(folder).iterdir() if p.is_file()):
+        hasher.update(path.name.encode() + b"\0")
+        with open(path, "rb") as handle:
+            for chunk in iter(lambda: handle.read(1 << 20), b""):
+                hasher.update(chunk)
+        hasher.update(b"\0")
+    return hasher.hexdigest()
+
+
+def _png(role: str, image: np.ndarray) -> StoredFile:
+    return StoredFile(role, encode_png(image), extension="png", width=image.shape[1], height=image.shape[0])
+
+
+def _jpeg(role: str, image: np.ndarray, quality: int = 88) -> StoredFile:
+    ok, data = cv2.imencode(".jpg", cv2.cvtColor(image, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, quality])
+    if not ok:
+        raise OSError("JPEG encoding failed")
+    return StoredFile(role, data.tobytes(), extension="jpg", width=image.shape[1], height=image.shape[0])
+
+
+def searchable_text(fields: Mapping[str, Any]) -> str:
+    """The text a sample is found by: names, vocabulary fields, fibres, colours, tags, extra values."""
+    parts: list[str] = []
+    for key in ("name", "article_number", "description", "supplier", "construction", "structure", "colour_family"):
+        if fields.get(key):
+            parts.append(str(fields[key]))
+    parts += [f["fibre"] for f in fields.get("fibres") or []]
+    parts += list(fields.get("colour_names") or [])
+    parts += list(fields.get("tags") or [])
+    parts += [str(v) for v in (fields.get("extra") or {}).values() if isinstance(v, (str, int, float))]
+    return " ".join(parts)
+
+
+def build_derivatives(maps_dir: Path) -> tuple[list[StoredFile], dict[str, Any]]:
+    """Every stored file made from a capture's maps, and the derived facts (repeat, colours, descriptor)."""
+    record = json.loads((maps_dir / "capture.json").read_text())
+    albedo8 = read_image(maps_dir / "albedo.png", keep_alpha=True)
+    normal16 = read_image(maps_dir / "normal.png")
+    gloss8 = read_image(maps_dir / "gloss.png")
+    height = read_tiff(maps_dir / "height.tif")
+    height16 = read_image(maps_dir / "height.png")
+    mask = albedo8[..., 3] > 0 if albedo8.shape[2] == 4 else None
+    pixel_size = record.get("pixel_size_mm")
+
+    files = [
+        StoredFile("map/albedo", path=maps_dir / "albedo.png"),
+        StoredFile("map/normal", path=maps_dir / "normal.png"),
+        StoredFile("map/height", path=maps_dir / "height.png"),
+        StoredFile("map/height-float", path=maps_dir / "height.tif", extension="tif"),
+        StoredFile("map/gloss", path=maps_dir / "gloss.png"),
+        StoredFile("map/confidence", path=maps_dir / "confidence.png"),
+        StoredFile("capture/record", path=maps_dir / "capture.json", extension="json"),
+        StoredFile("capture/report", path=maps_dir / "report.html", extension="html"),
+    ]
+    h, w = normal16.shape[:2]
+    for item in files:
+        if item.extension in ("png", "tif"):
+            item.width, item.height = w, h
+
+    normal_web = web.web_normal(normal16, gloss8)
+    albedo_web = web.web_albedo(albedo8)
+    files += [_png("web/normal", normal_web), _png("web/albedo", albedo_web)]
+    for size, image in web.levels(normal_web, normals=True).items():
+        files.append(_png(f"web/normal@{size}", image))
+    for size, image in web.levels(albedo_web).items():
+        files.append(_png(f"web/albedo@{size}", image))
+    files.append(_jpeg("thumbnail", web.relit_thumbnail(albedo8, normal16)))
+
+    # The seamless repeat tile, from the relief (colour can repeat differently from structure).
+    normals = encoding.decode_normals(normal16)
+    found = repeat.find_repeat(np.nan_to_num(height), pixel_size_mm=pixel_size)
+    facts: dict[str, Any] = {"repeat": None}
+    if mask is None and found.confidence >= repeat.RELIABLE_CONFIDENCE:
+        tiles = repeat.repeat_tile(
+            {"albedo": albedo_web, "normal": normals, "gloss": gloss8, "height": height16},
+            found,
+            min_size_px=TILE_MIN_PX,
+        )
+        tile_normal = web.web_normal(encoding.encode_normals(tiles["normal"]), tiles["gloss"])
+        files += [
+            _png("tile/albedo", tiles["albedo"]),
+            _png("tile/normal", tile_normal),
+            _png("tile/height", tiles["height"]),
+        ]
+        tile_h, tile_w = tiles["albedo"].shape[:2]
+        facts["repeat"] = {
+            "period_px": list(found.period_px),
+            "period_mm": list(found.period_mm) if found.period_mm is not None else None,
+            "confidence": found.confidence,
+            "tile_px": [tile_w, tile_h],
+            "tile_mm": [tile_w * pixel_size, tile_h * pixel_size] if pixel_size else None,
+        }
+
+    # Colour from the linear albedo (undo the map's white scaling), relief from geometry only.
+    scale = record["maps"]["albedo.png"]["scale"]
+    linear = encoding.srgb_to_linear(albedo8[..., :3] / 255.0) / scale
+    facts["dominant_colours"] = [
+        {"lab": [round(float(v), 3) for v in lab], "weight": round(float(weight), 4),
+         "hex": descriptors.lab_to_hex(lab), "family": descriptors.colour_family(lab)}
+        for lab, weight in descriptors.dominant_colours(linear, mask=mask)
+    ]
+    facts["surface_descriptor"] = descriptors.surface_descriptor(
+        height, normals, pixel_size_mm=pixel_size, mask=mask
+    ).astype(np.float32)
+    facts["record"] = record
+    facts["size_px"] = (w, h)
+    return files, facts
+
+
+def _photo_files(folder: Path, srgb: bool) -> list[StoredFile]:
+    spec = read_capture_folder(folder)
+    files = []
+    for k, path in enumerate(spec.images):
+        extension = path.suffix.lower().lstrip(".") or "bin"
+        files.append(StoredFile(f"photo/original/{k:02d}", path=path, extension=extension))
+        files.append(_jpeg(f"photo/web/{k:02d}", web.photo_for_web(read_image(path), srgb=srgb)))
+    return files
+
+
+def ingest_capture(
+    catalogue: Catalogue,
+    folder: Path,
+    *,
+    name: str | None = None,
+    metadata: Mapping[str, Any] | None = None,
+    pixel_size_mm: float | None = None,
+    method: str | None = None,
+    progress: Progress | None = None,
+) -> IngestResult:
+    """Capture ``folder`` and store it as a sample (or find it, if it is already in).
+
+    Parameters
+    ----------
+    catalogue : Catalogue
+    folder : Path
+        A capture folder (any layout :func:`~selvedge.capture.formats.read_capture_folder` reads).
+    name : str, optional
+        The sample's name; default the capture's ``metadata.name``, else the folder's name.
+    metadata : mapping, optional
+        Fields that override the capture's own metadata (validated).
+    pixel_size_mm : float, optional
+        For captures that do not state their pixel size.
+    method : str, optional
+        Photometric-stereo solver (default as :func:`~selvedge.capture.pipeline.run_capture`).
+    """
+    folder = Path(folder)
+    spec = read_capture_folder(folder)
+    digest = source_digest(folder)
+    with catalogue.session() as session:
+        existing = session.scalars(select(Sample).where(Sample.source_digest == digest)).first()
+        if existing is not None:
+            return IngestResult(existing.id, existing.name, created=False)
+    pixel_size = spec.pixel_size_mm or pixel_size_mm
+    if pixel_size is None:
+        raise InputError(f"{folder}: the capture does not give its pixel size; pass --pixel-size MM")
+    fields = normalise_metadata({**spec.metadata, **(metadata or {})})
+    fields["name"] = normalise_metadata({"name": name})["name"] if name else fields.get("name") or folder.name
+
+    staging = catalogue.staging_folder()
+    try:
+        result = run_capture(folder, staging / "maps", method=method, progress=progress)
+        if spec.pixel_size_mm is None:
+            _set_pixel_size(staging / "maps" / "capture.json", pixel_size)
+        files, facts = build_derivatives(staging / "maps")
+        files += _photo_files(folder, spec.color_space == "srgb")
+        sample_id = _store(catalogue, files, facts, fields, digest=digest, source="capture", pixel_size=pixel_size)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return IngestResult(sample_id, fields["name"], created=True, warnings=result.warnings)
+
+
+def _set_pixel_size(record_path: Path, pixel_size: float) -> None:
+    record = json.loads(record_path.read_text())
+    record["pixel_size_mm"] = pixel_size
+    size = record["image_size"]
+    record["physical_size_mm"] = {"width": size["width"] * pixel_size, "height": size["height"] * pixel_size}
+    record_path.write_text(json.dumps(record, indent=2))
+
+
+def _store(
+    catalogue: Catalogue,
+    files: list[StoredFile],
+    facts: dict[str, Any],
+    fields: dict[str, Any],
+    *,
+    digest: str,
+    source: str,
+    pixel_size: float,
+) -> str:
+    """Place the blobs under a journal and write the sample's rows in one transaction."""
+    width_px, height_px = facts["size_px"]
+    colours = facts["dominant_colours"]
+    primary = colours[0] if colours else None
+    repeat_mm = (facts.get("repeat") or {}).get("tile_mm")
+    record = facts["record"]
+    with catalogue.journal() as journal:
+        rows = []
+        for item in files:
+            if item.data is not None:
+                blob, new = catalogue.blobs.put_bytes(item.data)
+                size = len(item.data)
+            else:
+                blob, new = catalogue.blobs.put_file(item.path)
+                size = item.path.stat().st_size
+            if new:
+                journal.record(blob)
+            rows.append(
+                SampleFile(role=item.role, digest=blob, media_type=item.media_type, extension=item.extension,
+                           size_bytes=size, width=item.width, height=item.height)
+            )
+        sample = Sample(
+            name=fields["name"],
+            article_number=fields.get("article_number"),
+            description=fields.get("description"),
+            construction=fields.get("construction"),
+            structure=fields.get("structure"),
+            weight_gsm=fields.get("weight_gsm"),
+            width_cm=fields.get("width_cm"),
+            supplier=fields.get("supplier"),
+            colour_names=fields.get("colour_names") or [],
+            extra=fields.get("extra") or {},
+            pixel_size_mm=pixel_size,
+            width_px=width_px,
+            height_px=height_px,
+            width_mm=width_px * pixel_size,
+            height_mm=height_px * pixel_size,
+            repeat_x_mm=repeat_mm[0] if repeat_mm else None,
+            repeat_y_mm=repeat_mm[1] if repeat_mm else None,
+            colour_l=primary["lab"][0] if primary else None,
+            colour_a=primary["lab"][1] if primary else None,
+            colour_b=primary["lab"][2] if primary else None,
+            colour_family=primary["family"] if primary else None,
+            dominant_colours=colours,
+            surface_descriptor=facts["surface_descriptor"].tobytes(),
+            descriptor_version=descriptors.SURFACE_DESCRIPTOR_VERSION,
+            source=source,
+            source_digest=digest,
+            capture={
+                "method": record.get("method"),
+                "integration": record.get("integration"),
+                "statistics": record.get("statistics"),
+                "lights": record.get("lights"),
+                "repeat": facts.get("repeat"),
+                "warnings": record.get("warnings"),
+            },
+            fibres=[SampleFibre(position=k, fibre=f["fibre"], percent=f["percent"])
+                    for k, f in enumerate(fields.get("fibres") or [])],
+            tags=[SampleTag(tag=t) for t in fields.get("tags") or []],
+            files=rows,
+        )
+        with catalogue.session() as session, session.begin():
+            session.add(sample)
+            session.flush()
+            fts.index_sample(session, sample_id=sample.id, body=searchable_text({**fields, "colour_family": sample.colour_family}))
+        return sample.id

@@ -1,0 +1,104 @@
+"""Reading, changing and deleting samples (typed, keyword-only data access)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session, selectinload
+
+from selvedge.catalogue import fts
+from selvedge.catalogue.ingest import searchable_text
+from selvedge.catalogue.metadata import KNOWN_FIELDS, normalise_metadata
+from selvedge.catalogue.models import Sample, SampleFibre, SampleFile, SampleTag
+from selvedge.catalogue.store import Catalogue
+from selvedge.errors import InputError
+
+#: Fields a PATCH may change (the derived ones come from the maps).
+EDITABLE_FIELDS = (*KNOWN_FIELDS, "extra")
+
+
+def _with_relations():
+    return (selectinload(Sample.fibres), selectinload(Sample.tags), selectinload(Sample.files))
+
+
+def get_sample(session: Session, *, sample_id: str) -> Sample | None:
+    """The sample with its fibres, tags and files, or None."""
+    return session.scalars(select(Sample).where(Sample.id == sample_id).options(*_with_relations())).first()
+
+
+def count_samples(session: Session) -> int:
+    return int(session.scalar(select(func.count()).select_from(Sample)) or 0)
+
+
+def files_by_role(sample: Sample) -> dict[str, SampleFile]:
+    return {f.role: f for f in sample.files}
+
+
+def sample_fields(sample: Sample) -> dict[str, Any]:
+    """The sample's editable metadata as a plain dict (the shape normalise_metadata returns)."""
+    return {
+        "name": sample.name,
+        "article_number": sample.article_number,
+        "description": sample.description,
+        "construction": sample.construction,
+        "structure": sample.structure,
+        "weight_gsm": sample.weight_gsm,
+        "width_cm": sample.width_cm,
+        "supplier": sample.supplier,
+        "colour_names": list(sample.colour_names or []),
+        "fibres": [{"fibre": f.fibre, "percent": f.percent} for f in sample.fibres],
+        "tags": [t.tag for t in sample.tags],
+        "extra": dict(sample.extra or {}),
+    }
+
+
+def update_sample(session: Session, *, sample_id: str, changes: Mapping[str, Any]) -> Sample | None:
+    """Change metadata fields (validated); a None value clears a field. Commits.
+
+    Returns the updated sample, or None when there is no such sample.
+    """
+    sample = get_sample(session, sample_id=sample_id)
+    if sample is None:
+        return None
+    clearing = {key for key, value in changes.items() if value is None}
+    if "name" in clearing:
+        raise InputError("name cannot be cleared; give a new name instead")
+    valid = normalise_metadata({k: v for k, v in changes.items() if v is not None and k != "extra"}, allow_extra=False)
+    if "extra" in changes and changes["extra"] is not None:
+        if not isinstance(changes["extra"], Mapping):
+            raise InputError("extra must be an object of key: value pairs")
+        valid["extra"] = normalise_metadata({"extra": changes["extra"]})["extra"] if changes["extra"] else {}
+    for key in clearing:
+        if key not in EDITABLE_FIELDS:
+            raise InputError(f"unknown field {key!r}; known fields: {', '.join(EDITABLE_FIELDS)}")
+        valid[key] = [] if key in ("fibres", "tags", "colour_names") else {} if key == "extra" else None
+    for key, value in valid.items():
+        if key == "fibres":
+            sample.fibres = [SampleFibre(position=k, fibre=f["fibre"], percent=f["percent"]) for k, f in enumerate(value)]
+        elif key == "tags":
+            sample.tags = [SampleTag(tag=t) for t in value]
+        else:
+            setattr(sample, key, value)
+    session.flush()
+    fields = sample_fields(sample)
+    fts.index_sample(session, sample_id=sample.id, body=searchable_text({**fields, "colour_family": sample.colour_family}))
+    session.commit()
+    return get_sample(session, sample_id=sample_id)
+
+
+def delete_sample(catalogue: Catalogue, *, sample_id: str) -> bool:
+    """Delete a sample, its rows and the blobs no other sample shares. Returns whether it existed."""
+    with catalogue.session() as session, session.begin():
+        sample = get_sample(session, sample_id=sample_id)
+        if sample is None:
+            return False
+        digests = [f.digest for f in sample.files]
+        fts.unindex_sample(session, sample_id=sample_id)
+        session.delete(sample)
+    with catalogue.session() as session:
+        still_used = set(session.scalars(select(SampleFile.digest).where(SampleFile.digest.in_(digests))).all())
+    for digest in set(digests) - still_used:
+        catalogue.blobs.remove(digest)
+    return True
