@@ -298,8 +298,9 @@ def synth(
 
 #: The demo catalogue: (kind, yarn colours, name, fibres, weight g/m², supplier, tags).
 DEMO_SAMPLES = (
-    ("jersey", ("1f2a44",), "Navy cotton jersey", "cotton 95%, elastane 5%", 180, "Lanificio Aurora", "basics,t-shirt"),
+    ("jersey", ("4f6d9a",), "Heather blue jersey", "cotton 95%, elastane 5%", 180, "Lanificio Aurora", "basics,t-shirt"),
     ("jersey", ("b3262e",), "Scarlet jersey", "cotton 100%", 170, "Lanificio Aurora", "basics"),
+    ("jersey", ("1f2a44",), "Navy cotton jersey", "cotton 100%", 175, "Filatura Nord", "basics"),
     ("jersey", ("d9d4c7",), "Ecru organic jersey", "organic cotton 100%", 160, "Filatura Nord", "organic"),
     ("rib", ("6b1f3a",), "Burgundy 1x1 rib", "cotton 92%, elastane 8%", 240, "Filatura Nord", "cuffs,knitwear"),
     ("rib", ("3d5a40",), "Forest rib", "wool 70%, polyamide 30%", 280, "Maglificio Sole", "knitwear,winter"),
@@ -324,7 +325,7 @@ def demo(
     port: Annotated[int, typer.Option(help="Port to serve on.")] = 8000,
     size: Annotated[int, typer.Option(help="Swatch size in pixels.")] = 256,
 ) -> None:
-    """Build a catalogue of synthetic knit and woven swatches, then serve it."""
+    """Build a catalogue of 15 synthetic knit and woven swatches, then serve it."""
     from selvedge.capture.pipeline import run_capture
     from selvedge.catalogue.ingest import ingest_capture
     from selvedge.catalogue.store import open_catalogue
@@ -333,8 +334,8 @@ def demo(
     captures = output / "captures"
     # One capture shown in full, with its ground truth, as the capture engine's own demo.
     first = synthesize(
-        captures / "00-navy-jersey", kind="jersey", size=(size, size), lights=default_lights(12, slant=45.0),
-        specular=0.15, cast_shadows=True, noise=0.001, colours=["1f2a44"], seed=1, overwrite=True,
+        captures / "00-heather-jersey", kind="jersey", size=(size, size), lights=default_lights(12, slant=45.0),
+        specular=0.15, cast_shadows=True, noise=0.001, colours=list(DEMO_SAMPLES[0][1]), seed=1, overwrite=True,
         metadata=_demo_metadata(DEMO_SAMPLES[0], CONSTRUCTION["jersey"]),
     )
     maps = output / "maps"
