@@ -467,15 +467,19 @@ ORIENTATION_BINS = 12
 #: Quantiles of the normals' tilt from vertical.
 TILT_QUANTILES = (0.1, 0.25, 0.5, 0.75, 0.9)
 #: Tilt mapped onto a quarter circle: 0° → 0, TILT_RANGE_DEG and beyond → 90°.
-TILT_RANGE_DEG = 60.0
+TILT_RANGE_DEG = 45.0
 #: RMS relief (mm) mapped onto a quarter circle, logarithmically: 3 µm → 0, 0.3 mm → 90°.
 AMPLITUDE_RANGE_MM = (0.003, 0.3)
 #: Scale of the smoothing of the normals before the slope statistics (Gaussian σ, mm).
 SLOPE_SMOOTHING_MM = 0.05
 #: Width of the taper inside a mask's edge, mm.
 MASK_TAPER_MM = 0.5
-#: Share of each group in the cosine similarity (they sum to 1).
-GROUP_SHARES = {"spectrum": 0.3, "orientation": 0.3, "slope": 0.25, "amplitude": 0.15}
+#: Share of each group in the cosine similarity (they sum to 1).  Chosen so the groups
+#: contribute comparably: between captures of the six synthetic kinds (160², 0.05 mm/px)
+#: the groups' mean dissimilarities (1 - cosine) are 0.23 (spectrum), 0.11 (orientation),
+#: 0.033 (slope) and 0.035 (amplitude), so these shares make each group's part of the
+#: mean distance 0.011-0.023, within a factor 2 of the others.
+GROUP_SHARES = {"spectrum": 0.1, "orientation": 0.2, "slope": 0.35, "amplitude": 0.35}
 
 
 def _layout() -> dict[str, slice]:
@@ -542,6 +546,14 @@ def _unit_sqrt(shares: np.ndarray) -> np.ndarray:
     if not total > 0:
         return np.full(shares.shape, 1.0 / math.sqrt(shares.size))
     return np.sqrt(shares / total)
+
+
+def _unit(values: np.ndarray) -> np.ndarray:
+    """Non-negative values scaled to unit L2 norm (uniform if all zero)."""
+    norm = float(np.linalg.norm(values))
+    if not norm > 0:
+        return np.full(values.shape, 1.0 / math.sqrt(values.size))
+    return values / norm
 
 
 def surface_descriptor(
@@ -660,33 +672,33 @@ def surface_descriptor(
     values = _detrend(np.where(valid, h, 0.0).astype(np.float64), window)
     values *= window
     spectrum = sfft.rfft2(values, workers=-1)
-    power = spectrum.real.astype(np.float64) ** 2 + spectrum.imag.astype(np.float64) ** 2
-    fy = sfft.fftfreq(H, d=pixel)[:, None]  # cycles/mm along rows (down)
-    fx = sfft.rfftfreq(W, d=pixel)[None, :]  # cycles/mm along columns (right)
-    # rfft2 keeps half the plane: every column but the first (and Nyquist) stands for two.
-    columns = np.full(fx.shape[1], 2.0)
-    columns[0] = 1.0
-    if W % 2 == 0:
-        columns[-1] = 1.0
-    power *= columns[None, :]
+    fy = sfft.fftfreq(H, d=pixel).astype(np.float32)[:, None]  # cycles/mm along rows (down)
+    fx = sfft.rfftfreq(W, d=pixel).astype(np.float32)[None, :]  # cycles/mm along columns (right)
     freq = np.hypot(fx, fy)
     low, high = 1.0 / BAND_MM[0], 1.0 / BAND_MM[1]
+    inside = (freq >= low) & (freq < high)
+    rows_in, cols_in = np.nonzero(inside)
+    coefficients = spectrum[rows_in, cols_in]
+    power = coefficients.real.astype(np.float64) ** 2 + coefficients.imag.astype(np.float64) ** 2
+    # rfft2 keeps half the plane: every column but the first (and Nyquist) stands for two.
+    doubled = (cols_in > 0) & ~((W % 2 == 0) & (cols_in == W // 2))
+    power *= np.where(doubled, 2.0, 1.0)
+    f_in = freq[rows_in, cols_in].astype(np.float64)
     edges = low * (high / low) ** (np.arange(SPECTRUM_BINS + 1) / SPECTRUM_BINS)
-    band = np.searchsorted(edges, freq, side="right") - 1
-    inside = (band >= 0) & (band < SPECTRUM_BINS)
-    band_power = np.bincount(band[inside], weights=power[inside], minlength=SPECTRUM_BINS)
+    band = np.clip(np.searchsorted(edges, f_in, side="right") - 1, 0, SPECTRUM_BINS - 1)
+    band_power = np.bincount(band, weights=power, minlength=SPECTRUM_BINS)
     spectrum_vec = _unit_sqrt(band_power)
 
     # Orientation of each component's gradient in the frame (y up: rows grow downward).
-    theta = np.arctan2(-fy, fx) % np.pi
-    energy = (freq * freq * power)[inside]
-    position = theta[inside] * (ORIENTATION_BINS / np.pi)  # bin k centred on k * 15°
+    theta = np.arctan2(-fy[rows_in, 0].astype(np.float64), fx[0, cols_in].astype(np.float64)) % np.pi
+    energy = f_in * f_in * power
+    position = theta * (ORIENTATION_BINS / np.pi)  # bin k centred on k * 15°
     lower = np.floor(position)
     frac = position - lower
     lower = lower.astype(np.int64) % ORIENTATION_BINS
     orientation = np.bincount(lower, weights=energy * (1.0 - frac), minlength=ORIENTATION_BINS)
     orientation += np.bincount((lower + 1) % ORIENTATION_BINS, weights=energy * frac, minlength=ORIENTATION_BINS)
-    orientation_vec = _unit_sqrt(orientation)
+    orientation_vec = _unit(orientation)
 
     # RMS height in the band (Parseval, corrected for the window's energy), mm.
     variance = band_power.sum() / (H * W * float(np.sum(window.astype(np.float64) ** 2)))
@@ -696,12 +708,12 @@ def surface_descriptor(
     amplitude_vec = _angles(np.array([0.5 * math.pi * min(max(t, 0.0), 1.0)]))
 
     # ---- slope: tilt quantiles of the smoothed normals
-    weight = valid.astype(np.float32)
-    smooth = np.where(valid[..., None], n, 0.0).astype(np.float32)
+    everywhere = bool(valid.all())
+    smooth = (n if everywhere else np.where(valid[..., None], n, 0.0)).astype(np.float32)
     sigma = SLOPE_SMOOTHING_MM / pixel
     if sigma >= 0.3:
+        # Normalised convolution inside a mask; the renormalisation below undoes the weight anyway.
         smooth = cv2.GaussianBlur(smooth, (0, 0), sigma, borderType=cv2.BORDER_REFLECT)
-        weight = cv2.GaussianBlur(weight, (0, 0), sigma, borderType=cv2.BORDER_REFLECT)
     step = max(1, int(math.sqrt(H * W / 1_000_000)))
     sample = smooth[::step, ::step][valid[::step, ::step]]
     length = np.linalg.norm(sample, axis=1)

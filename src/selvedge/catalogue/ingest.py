@@ -25,7 +25,7 @@ from selvedge.capture.formats import read_capture_folder
 from selvedge.capture.pipeline import run_capture
 from selvedge.catalogue import descriptors, fts
 from selvedge.catalogue.metadata import normalise_metadata
-from selvedge.catalogue.models import Sample, SampleFibre, SampleFile, SampleTag
+from selvedge.catalogue.models import Sample, SampleFibre, SampleFile, SampleTag, bump_generation
 from selvedge.catalogue.store import Catalogue
 from selvedge.errors import InputError
 from selvedge.maps import encoding, repeat, web
@@ -321,5 +321,6 @@ def _store(
         with catalogue.session() as session, session.begin():
             session.add(sample)
             session.flush()
+            bump_generation(session)
             fts.index_sample(session, sample_id=sample.id, body=searchable_text({**fields, "colour_family": sample.colour_family}))
         return sample.id

@@ -128,3 +128,19 @@ class ApiToken(Base):
     digest: Mapped[str] = mapped_column(String(64), unique=True)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utc_now)
     last_used_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True))
+
+
+class CatalogueState(Base):
+    """One row: the generation, bumped by every write (see :func:`bump_generation`)."""
+
+    __tablename__ = "catalogue_state"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    generation: Mapped[int] = mapped_column(Integer, default=0)
+
+
+def bump_generation(session) -> None:
+    """Mark the catalogue changed, inside the caller's transaction."""
+    from sqlalchemy import update
+
+    session.execute(update(CatalogueState).where(CatalogueState.id == 1).values(generation=CatalogueState.generation + 1))

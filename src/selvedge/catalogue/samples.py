@@ -11,7 +11,7 @@ from sqlalchemy.orm import Session, selectinload
 from selvedge.catalogue import fts
 from selvedge.catalogue.ingest import searchable_text
 from selvedge.catalogue.metadata import KNOWN_FIELDS, normalise_metadata
-from selvedge.catalogue.models import Sample, SampleFibre, SampleFile, SampleTag
+from selvedge.catalogue.models import Sample, SampleFibre, SampleFile, SampleTag, bump_generation, utc_now
 from selvedge.catalogue.store import Catalogue
 from selvedge.errors import InputError
 
@@ -81,6 +81,8 @@ def update_sample(session: Session, *, sample_id: str, changes: Mapping[str, Any
             sample.tags = [SampleTag(tag=t) for t in value]
         else:
             setattr(sample, key, value)
+    sample.updated_at = utc_now()  # also when only fibres or tags changed
+    bump_generation(session)
     session.flush()
     fields = sample_fields(sample)
     fts.index_sample(session, sample_id=sample.id, body=searchable_text({**fields, "colour_family": sample.colour_family}))
@@ -97,6 +99,7 @@ def delete_sample(catalogue: Catalogue, *, sample_id: str) -> bool:
         digests = [f.digest for f in sample.files]
         fts.unindex_sample(session, sample_id=sample_id)
         session.delete(sample)
+        bump_generation(session)
     with catalogue.session() as session:
         still_used = set(session.scalars(select(SampleFile.digest).where(SampleFile.digest.in_(digests))).all())
     for digest in set(digests) - still_used:

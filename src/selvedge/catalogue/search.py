@@ -11,16 +11,16 @@ facet stay visible with how many samples choosing them would give.
 from __future__ import annotations
 
 import re
-import threading
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
-from sqlalchemy import Select, and_, case, func, select, text
+from sqlalchemy import select, text
 from sqlalchemy.orm import Session, selectinload
 
 from selvedge.catalogue import descriptors, fts
-from selvedge.catalogue.models import Sample, SampleFibre, SampleTag
+from selvedge.catalogue.index import CatalogueIndex, current_index
+from selvedge.catalogue.models import Sample, SampleFile
 from selvedge.errors import InputError
 
 #: Facets: the filter name and what it filters on.
@@ -34,6 +34,8 @@ SORTS = ("relevance", "name", "-name", "created", "-created", "weight", "-weight
 WEIGHT_BUCKETS = ((0, 100, "under 100"), (100, 200, "100–200"), (200, 300, "200–300"), (300, 400, "300–400"),
                   (400, 100_000, "400 and over"))
 MAX_PER_PAGE = 100
+#: The files that search results carry (a result page needs no more).
+SUMMARY_ROLES = ("thumbnail", "web/albedo@256", "web/normal@256")
 MAX_VALUES = 50
 _HEX = re.compile(r"^#?([0-9a-fA-F]{6})$")
 
@@ -147,108 +149,104 @@ def parse_query(params: Mapping[str, Iterable[str]] | Iterable[tuple[str, str]])
     )
 
 
-def _conditions(query: SearchQuery, *, skip: str | None = None) -> list:
-    """WHERE clauses for the query's filters, leaving out facet ``skip``."""
-    clauses = []
-    columns = {"construction": Sample.construction, "structure": Sample.structure,
-               "colour_family": Sample.colour_family, "supplier": Sample.supplier, "source": Sample.source}
-    for name, values in query.filters.items():
-        if name == skip:
-            continue
-        if name in columns:
-            clauses.append(columns[name].in_(values))
-        elif name == "fibre":
-            clauses.append(Sample.id.in_(select(SampleFibre.sample_id).where(SampleFibre.fibre.in_(values))))
-        elif name == "tag":
-            clauses.append(Sample.id.in_(select(SampleTag.sample_id).where(SampleTag.tag.in_(values))))
-    if skip != "weight":
-        if "weight_min" in query.ranges:
-            clauses.append(Sample.weight_gsm >= query.ranges["weight_min"])
-        if "weight_max" in query.ranges:
-            clauses.append(Sample.weight_gsm <= query.ranges["weight_max"])
-    if "width_min" in query.ranges:
-        clauses.append(Sample.width_cm >= query.ranges["width_min"])
-    if "width_max" in query.ranges:
-        clauses.append(Sample.width_cm <= query.ranges["width_max"])
-    return clauses
-
-
-def _text_match(session: Session, query: SearchQuery):
-    """A subquery (sample_id, rank) of full-text matches, or None without q."""
+def _text_ranks(session: Session, query: SearchQuery) -> dict[str, float] | None:
+    """Full-text matches (sample id → rank, lower is better), or None without a query."""
     if not query.q:
         return None
     matched = fts.match(session, query.q)
     if matched is None:
-        return None
+        return {}
     sql, params = matched
-    return text(sql).bindparams(**params).columns(sample_id=Sample.id.type, rank=Sample.weight_gsm.type).subquery("fts")
+    return {sample_id: float(rank) for sample_id, rank in session.execute(text(sql), params).all()}
 
 
-def _base(session: Session, query: SearchQuery, *, skip: str | None = None, columns=None) -> Select:
-    statement = select(*(columns if columns is not None else (Sample.id,)))
-    matches = _text_match(session, query)
-    if query.q and matches is None:  # a query of punctuation only matches nothing
-        return statement.where(False)
-    if matches is not None:
-        statement = statement.join(matches, matches.c.sample_id == Sample.id)
-    clauses = _conditions(query, skip=skip)
-    return statement.where(and_(*clauses)) if clauses else statement
+def _masks(index: CatalogueIndex, query: SearchQuery, ranks: dict[str, float] | None) -> dict[str, np.ndarray]:
+    """One boolean mask per active constraint (facet filters by facet name, plus text and ranges)."""
+    masks: dict[str, np.ndarray] = {}
+    for name, values in query.filters.items():
+        masks[name] = index.mask_for(name, values)
+    if ranks is not None:
+        text_mask = np.zeros(index.size, bool)
+        text_mask[[index.position[i] for i in ranks if i in index.position]] = True
+        masks["q"] = text_mask
+    with np.errstate(invalid="ignore"):
+        weight = np.ones(index.size, bool)
+        if "weight_min" in query.ranges:
+            weight &= index.weight >= query.ranges["weight_min"]
+        if "weight_max" in query.ranges:
+            weight &= index.weight <= query.ranges["weight_max"]
+        if len(weight) and not weight.all():
+            masks["weight"] = weight
+        width = np.ones(index.size, bool)
+        if "width_min" in query.ranges:
+            width &= index.width >= query.ranges["width_min"]
+        if "width_max" in query.ranges:
+            width &= index.width <= query.ranges["width_max"]
+        if len(width) and not width.all():
+            masks["width"] = width
+    return masks
 
 
-def _colour_distance_sql(lab: tuple[float, float, float]):
-    l0, a0, b0 = lab
-    return (Sample.colour_l - l0) * (Sample.colour_l - l0) + (Sample.colour_a - a0) * (Sample.colour_a - a0) + (
-        Sample.colour_b - b0
-    ) * (Sample.colour_b - b0)
+def _combine(index: CatalogueIndex, masks: dict[str, np.ndarray], *, skip: str | None = None) -> np.ndarray:
+    combined = np.ones(index.size, bool)
+    for name, mask in masks.items():
+        if name != skip:
+            combined &= mask
+    return combined
 
 
-def _facet_counts(session: Session, query: SearchQuery) -> dict[str, list[tuple[str, int]]]:
-    facets: dict[str, list[tuple[str, int]]] = {}
-    simple = {"construction": Sample.construction, "structure": Sample.structure,
-              "colour_family": Sample.colour_family, "supplier": Sample.supplier, "source": Sample.source}
-    for name, column in simple.items():
-        statement = _base(session, query, skip=name, columns=(column, func.count())).where(column.is_not(None))
-        rows = session.execute(statement.group_by(column).order_by(func.count().desc(), column)).all()
-        facets[name] = [(str(value), int(count)) for value, count in rows]
-    for name, table, column in (("fibre", SampleFibre, SampleFibre.fibre), ("tag", SampleTag, SampleTag.tag)):
-        ids = _base(session, query, skip=name).subquery()
-        statement = (
-            select(column, func.count(func.distinct(table.sample_id)))
-            .join(ids, ids.c.id == table.sample_id)
-            .group_by(column)
-            .order_by(func.count(func.distinct(table.sample_id)).desc(), column)
-        )
-        facets[name] = [(str(value), int(count)) for value, count in session.execute(statement).all()]
-    bucket = case(*[(and_(Sample.weight_gsm >= lo, Sample.weight_gsm < hi), label) for lo, hi, label in WEIGHT_BUCKETS])
-    statement = _base(session, query, skip="weight", columns=(bucket, func.count())).where(Sample.weight_gsm.is_not(None))
-    counts = dict(session.execute(statement.group_by(bucket)).all())
-    facets["weight"] = [(label, int(counts[label])) for _, _, label in WEIGHT_BUCKETS if counts.get(label)]
-    return facets
+def _weight_counts(index: CatalogueIndex, mask: np.ndarray) -> list[tuple[str, int]]:
+    weights = index.weight[mask]
+    weights = weights[np.isfinite(weights)]
+    counts = []
+    for low, high, label in WEIGHT_BUCKETS:
+        count = int(np.count_nonzero((weights >= low) & (weights < high)))
+        if count:
+            counts.append((label, count))
+    return counts
+
+
+def _order(index: CatalogueIndex, query: SearchQuery, mask: np.ndarray, ranks: dict[str, float] | None) -> np.ndarray:
+    """Positions of the matching samples in the query's sort order."""
+    sort = query.sort or ("colour" if query.colour_lab else "relevance" if query.q else "-created")
+    if sort == "relevance" and query.colour_lab is not None and not query.q:
+        sort = "colour"
+    if sort == "colour":
+        chosen = np.flatnonzero(mask & np.isfinite(index.lab[:, 0]))
+        distance = np.sum((index.lab[chosen] - np.asarray(query.colour_lab)) ** 2, axis=1)
+        return chosen[np.lexsort((chosen, distance))]
+    if sort == "relevance" and ranks:
+        chosen = np.flatnonzero(mask)
+        score = np.array([ranks.get(index.ids[k], 0.0) for k in chosen])
+        return chosen[np.lexsort((chosen, score))]
+    if sort in ("name", "-name"):
+        order = index.name_order[mask[index.name_order]]
+        return order[::-1] if sort == "-name" else order
+    if sort in ("weight", "-weight"):
+        chosen = np.flatnonzero(mask)
+        weights = index.weight[chosen]
+        known = np.isfinite(weights)
+        key = np.where(known, -weights if sort == "-weight" else weights, 0.0)
+        return chosen[np.lexsort((chosen, key, ~known))]
+    order = index.created_order[mask[index.created_order]]
+    return order if sort == "created" else order[::-1]
 
 
 def search(session: Session, query: SearchQuery) -> SearchResult:
     """Run a search: one page of samples, the total, facet counts and colour distances."""
-    statement = _base(session, query)
-    total = int(session.scalar(select(func.count()).select_from(statement.subquery())) or 0)
-    ordered = _base(session, query, columns=(Sample.id,))
-    sort = query.sort or ("colour" if query.colour_lab else "relevance" if query.q else "-created")
-    if sort == "colour" or (sort == "relevance" and query.colour_lab and not query.q):
-        ordered = ordered.where(Sample.colour_l.is_not(None)).order_by(_colour_distance_sql(query.colour_lab), Sample.id)
-    elif sort == "relevance" and query.q:
-        ordered = ordered.order_by(text("fts.rank"), Sample.name)  # the join _base added carries the rank
-    elif sort in ("name", "-name"):
-        ordered = ordered.order_by(Sample.name.desc() if sort == "-name" else Sample.name, Sample.id)
-    elif sort in ("weight", "-weight"):
-        column = Sample.weight_gsm.desc() if sort == "-weight" else Sample.weight_gsm
-        ordered = ordered.order_by(Sample.weight_gsm.is_(None), column, Sample.id)
-    else:
-        ordered = ordered.order_by(Sample.created_at.desc() if sort != "created" else Sample.created_at, Sample.id)
-    ordered = ordered.offset((query.page - 1) * query.per_page).limit(query.per_page)
-    ids = list(session.scalars(ordered).all())
+    index = current_index(session)
+    ranks = _text_ranks(session, query)
+    masks = _masks(index, query, ranks)
+    matching = _combine(index, masks)
+    order = _order(index, query, matching, ranks)
+    start = (query.page - 1) * query.per_page
+    ids = [index.ids[k] for k in order[start : start + query.per_page]]
+    # Result pages carry only the files a summary shows, not every level and photograph.
     rows = session.scalars(
-        select(Sample).where(Sample.id.in_(ids)).options(selectinload(Sample.fibres), selectinload(Sample.tags),
-                                                          selectinload(Sample.files))
-    ).all()
+        select(Sample).where(Sample.id.in_(ids)).options(
+            selectinload(Sample.fibres), selectinload(Sample.tags),
+            selectinload(Sample.files.and_(SampleFile.role.in_(SUMMARY_ROLES))))
+    ).all() if ids else []
     by_id = {s.id: s for s in rows}
     items = [by_id[i] for i in ids if i in by_id]
     distances = {}
@@ -256,8 +254,13 @@ def search(session: Session, query: SearchQuery) -> SearchResult:
         target = np.array(query.colour_lab)
         for sample in items:
             distances[sample.id] = nearest_colour_distance(target, sample.dominant_colours)
-    facets = _facet_counts(session, query) if query.facets else {}
-    return SearchResult(items=items, total=total, facets=facets, distances=distances, query=query)
+    facets: dict[str, list[tuple[str, int]]] = {}
+    if query.facets:
+        for name in (*index.single, *index.multi):
+            facets[name] = index.counts(name, _combine(index, masks, skip=name))
+        facets["weight"] = _weight_counts(index, _combine(index, masks, skip="weight"))
+    return SearchResult(items=items, total=int(np.count_nonzero(matching)), facets=facets, distances=distances,
+                        query=query)
 
 
 def nearest_colour_distance(lab: np.ndarray, dominant: list[dict]) -> float:
@@ -266,35 +269,6 @@ def nearest_colour_distance(lab: np.ndarray, dominant: list[dict]) -> float:
     if not colours:
         return float("inf")
     return float(np.min(descriptors.delta_e(np.asarray(colours, float), np.asarray(lab, float)[None])))
-
-
-class _DescriptorIndex:
-    """All samples' surface descriptors as one matrix, reloaded when the catalogue changes."""
-
-    def __init__(self) -> None:
-        self._lock = threading.Lock()
-        self._key: tuple | None = None
-        self.ids: list[str] = []
-        self.matrix = np.zeros((0, 0), np.float32)
-
-    def load(self, session: Session) -> None:
-        key = (session.get_bind().url.render_as_string(), *session.execute(
-            select(func.count(Sample.id), func.max(Sample.created_at))
-        ).one())
-        with self._lock:
-            if key == self._key:
-                return
-            rows = session.execute(
-                select(Sample.id, Sample.surface_descriptor).where(Sample.surface_descriptor.is_not(None))
-            ).all()
-            self.ids = [r[0] for r in rows]
-            self.matrix = (
-                np.stack([np.frombuffer(r[1], np.float32) for r in rows]) if rows else np.zeros((0, 0), np.float32)
-            )
-            self._key = key
-
-
-_surface_index = _DescriptorIndex()
 
 
 def similar(session: Session, *, sample_id: str, by: str = "surface", limit: int = 12) -> list[tuple[Sample, float]]:
@@ -311,13 +285,15 @@ def similar(session: Session, *, sample_id: str, by: str = "surface", limit: int
     if sample is None:
         return []
     if by == "surface":
-        _surface_index.load(session)
-        if sample.surface_descriptor is None or sample_id not in _surface_index.ids:
+        index = current_index(session)
+        position = index.position.get(sample_id)
+        if position is None or not index.has_descriptor[position]:
             return []
-        vector = np.frombuffer(sample.surface_descriptor, np.float32)
-        scores = descriptors.surface_similarity(_surface_index.matrix, vector)
-        order = np.argsort(-scores)
-        ranked = [(_surface_index.ids[i], float(scores[i])) for i in order if _surface_index.ids[i] != sample_id]
+        scores = descriptors.surface_similarity(index.descriptors, index.descriptors[position])
+        scores = np.where(index.has_descriptor, scores, -np.inf)
+        scores[position] = -np.inf
+        best = np.argsort(-scores, kind="stable")[:limit]
+        ranked = [(index.ids[k], float(scores[k])) for k in best if np.isfinite(scores[k])]
     else:
         rows = session.execute(select(Sample.id, Sample.dominant_colours).where(Sample.id != sample_id)).all()
         ranked = sorted(

@@ -1,0 +1,177 @@
+"""An in-memory columnar index of the catalogue for filtering, facet counts and sorting.
+
+Counting eight facets with SQL GROUP BYs costs tens of milliseconds on 10,000
+samples; the same over NumPy columns costs well under one.  The index holds
+only what filters, facets and sort orders need (codes per facet, numbers,
+sort ranks, the primary colour, surface descriptors); pages of full rows are
+still read from the database.  It is rebuilt when the catalogue changes,
+which one cheap query detects (the write generation every write bumps).
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from selvedge.catalogue.models import CatalogueState, Sample, SampleFibre, SampleTag
+
+#: Single-valued facets and their columns.
+SINGLE = {"construction": Sample.construction, "structure": Sample.structure, "colour_family": Sample.colour_family,
+          "supplier": Sample.supplier, "source": Sample.source}
+#: Multi-valued facets: (table, value column).
+MULTI = {"fibre": (SampleFibre, SampleFibre.fibre), "tag": (SampleTag, SampleTag.tag)}
+
+
+@dataclass
+class Codes:
+    """A facet's values as integer codes into ``values`` (-1: none)."""
+
+    values: list[str]
+    codes: np.ndarray  # (N,) for single-valued facets
+
+
+@dataclass
+class Pairs:
+    """A multi-valued facet as (sample position, value code) pairs."""
+
+    values: list[str]
+    positions: np.ndarray
+    codes: np.ndarray
+
+
+@dataclass
+class CatalogueIndex:
+    key: tuple
+    ids: list[str]
+    position: dict[str, int]
+    single: dict[str, Codes]
+    multi: dict[str, Pairs]
+    weight: np.ndarray
+    width: np.ndarray
+    created_order: np.ndarray  # positions, oldest first
+    name_order: np.ndarray  # positions, by name
+    lab: np.ndarray  # (N, 3), NaN where unknown
+    descriptors: np.ndarray  # (N, D) float32, zero rows where unknown
+    has_descriptor: np.ndarray
+
+    @property
+    def size(self) -> int:
+        return len(self.ids)
+
+    def codes_for(self, facet: str, values: tuple[str, ...]) -> np.ndarray:
+        table = self.single[facet].values if facet in self.single else self.multi[facet].values
+        lookup = {v: k for k, v in enumerate(table)}
+        return np.array([lookup[v] for v in values if v in lookup], dtype=np.int32)
+
+    def mask_for(self, facet: str, values: tuple[str, ...]) -> np.ndarray:
+        """Samples having any of ``values`` for ``facet``."""
+        wanted = self.codes_for(facet, values)
+        if facet in self.single:
+            return np.isin(self.single[facet].codes, wanted)
+        pairs = self.multi[facet]
+        mask = np.zeros(self.size, bool)
+        mask[pairs.positions[np.isin(pairs.codes, wanted)]] = True
+        return mask
+
+    def counts(self, facet: str, mask: np.ndarray) -> list[tuple[str, int]]:
+        """(value, samples) for the samples in ``mask``, most first."""
+        if facet in self.single:
+            entry = self.single[facet]
+            codes = entry.codes[mask]
+            counts = np.bincount(codes[codes >= 0], minlength=len(entry.values))
+        else:
+            entry = self.multi[facet]
+            selected = mask[entry.positions]
+            counts = np.bincount(entry.codes[selected], minlength=len(entry.values))
+        order = sorted((k for k in range(len(entry.values)) if counts[k]), key=lambda k: (-counts[k], entry.values[k]))
+        return [(entry.values[k], int(counts[k])) for k in order]
+
+
+def _encode(values: list[str | None]) -> Codes:
+    vocabulary = sorted({v for v in values if v is not None})
+    lookup = {v: k for k, v in enumerate(vocabulary)}
+    return Codes(vocabulary, np.array([lookup.get(v, -1) if v is not None else -1 for v in values], np.int32))
+
+
+def change_key(session: Session) -> tuple:
+    """What identifies the catalogue's state: its URL and write generation (one indexed read)."""
+    generation = session.scalar(select(CatalogueState.generation).where(CatalogueState.id == 1))
+    return (session.get_bind().url.render_as_string(hide_password=True), generation)
+
+
+def build_index(session: Session, key: tuple) -> CatalogueIndex:
+    rows = session.execute(
+        select(Sample.id, Sample.name, Sample.weight_gsm, Sample.width_cm, Sample.created_at, Sample.colour_l,
+               Sample.colour_a, Sample.colour_b, Sample.surface_descriptor, *SINGLE.values())
+    ).all()
+    ids = [r[0] for r in rows]
+    position = {sample_id: k for k, sample_id in enumerate(ids)}
+    single = {name: _encode([r[9 + k] for r in rows]) for k, name in enumerate(SINGLE)}
+    multi = {}
+    for name, (table, column) in MULTI.items():
+        pairs = session.execute(select(table.sample_id, column)).all()
+        vocabulary = sorted({v for _, v in pairs})
+        lookup = {v: k for k, v in enumerate(vocabulary)}
+        kept = [(position[s], lookup[v]) for s, v in pairs if s in position]
+        multi[name] = Pairs(
+            vocabulary,
+            np.array([p for p, _ in kept], np.int64),
+            np.array([c for _, c in kept], np.int32),
+        )
+    sizes = {len(r[8]) for r in rows if r[8] is not None}
+    width = (max(sizes) // 4) if sizes else 0
+    descriptors = np.zeros((len(rows), width), np.float32)
+    has = np.zeros(len(rows), bool)
+    for k, r in enumerate(rows):
+        if r[8] is not None and len(r[8]) == width * 4:
+            descriptors[k] = np.frombuffer(r[8], np.float32)
+            has[k] = True
+    created = np.array([r[4].timestamp() if r[4] is not None else 0.0 for r in rows])
+    return CatalogueIndex(
+        key=key,
+        ids=ids,
+        position=position,
+        single=single,
+        multi=multi,
+        weight=np.array([r[2] if r[2] is not None else np.nan for r in rows], float),
+        width=np.array([r[3] if r[3] is not None else np.nan for r in rows], float),
+        created_order=np.lexsort((np.array(ids), created)),
+        name_order=np.array(sorted(range(len(rows)), key=lambda k: (rows[k][1].lower(), ids[k])), np.int64),
+        lab=np.array([[r[5], r[6], r[7]] if r[5] is not None else [np.nan] * 3 for r in rows], float).reshape(-1, 3),
+        descriptors=descriptors,
+        has_descriptor=has,
+    )
+
+
+class IndexCache:
+    """The current index, rebuilt on demand when the catalogue has changed."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._index: CatalogueIndex | None = None
+
+    def get(self, session: Session) -> CatalogueIndex:
+        key = change_key(session)
+        index = self._index
+        if index is not None and index.key == key:
+            return index
+        with self._lock:
+            if self._index is None or self._index.key != key:
+                self._index = build_index(session, key)
+            return self._index
+
+
+#: One cache per process (keyed by database URL, so several catalogues don't mix).
+_caches: dict[str, IndexCache] = {}
+_caches_lock = threading.Lock()
+
+
+def current_index(session: Session) -> CatalogueIndex:
+    url = session.get_bind().url.render_as_string(hide_password=True)
+    with _caches_lock:
+        cache = _caches.setdefault(url, IndexCache())
+    return cache.get(session)
