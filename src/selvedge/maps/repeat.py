@@ -580,8 +580,9 @@ def repeat_tile(
     repeat : Repeat or (float, float)
         From :func:`find_repeat`, or periods (px, py).
     min_size_px, blend_px, max_residual_px, min_confidence
-        See :func:`plan_tile` (the plan, with its residual, is
-        ``plan_tile(shape, repeat, ...)`` with the same options).
+        See :func:`plan_tile`.  The plan used — origin, repeats, residual —
+        is ``plan_tile(shape, repeat, ..., guide=maps)`` with the same
+        options.
 
     Returns
     -------
@@ -591,8 +592,10 @@ def repeat_tile(
 
     Notes
     -----
-    The crop holds a whole number of repeats (to the plan's residual) and is
-    read with a margin of ``blend_px`` beyond its right and bottom edges.
+    The crop holds a whole number of repeats (to the plan's residual), sits
+    near the centre with its wrap boundary where the maps change least
+    between neighbours (``guide`` of :func:`plan_tile`), and is read with a
+    margin of ``blend_px`` beyond its right and bottom edges.
     Along x then y, the margin is cross-faded (raised-cosine weights) onto
     the tile's first columns/rows: the first column becomes the one just past
     the tile, so the wrap from the last column to the first is a real pair of
