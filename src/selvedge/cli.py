@@ -385,6 +385,85 @@ def _demo_metadata(sample: tuple, construction: str) -> dict:
     }
 
 
+@app.command()
+def ingest(
+    folders: Annotated[list[Path], typer.Argument(help="Capture folders to add.")],
+    catalogue: CatalogueOption = Path("catalogue"),
+    database_url: DatabaseOption = None,
+    name: Annotated[Optional[str], typer.Option(help="Sample name (one folder only).")] = None,
+    meta: Annotated[Optional[list[str]], typer.Option("--meta", help="Metadata key=value (repeatable).")] = None,
+    pixel_size: Annotated[Optional[float], typer.Option(help="Pixel size in mm, for captures that lack it.")] = None,
+    method: Annotated[Optional[str], typer.Option(help="Solver: ls or robust.")] = None,
+) -> None:
+    """Capture folders and add them to the catalogue (identical captures are not added twice)."""
+    from selvedge.catalogue.ingest import ingest_capture
+    from selvedge.catalogue.metadata import normalise_metadata, parse_meta_options
+    from selvedge.catalogue.store import open_catalogue
+
+    if name is not None and len(folders) > 1:
+        fail("--name names one sample; give one folder with it, or set names in each capture.toml")
+    metadata = parse_meta_options(meta or [])
+    normalise_metadata(metadata)  # refuse bad values before any work
+    store = open_catalogue(catalogue, url=database_url)
+    added = skipped = 0
+    try:
+        with _progress_bar() as bar:
+            task = bar.add_task("Ingesting", total=len(folders))
+            for folder in folders:
+                result = ingest_capture(
+                    store, folder, name=name, metadata=metadata, pixel_size_mm=pixel_size, method=method
+                )
+                if result.created:
+                    added += 1
+                    out.print(f"added   {result.sample_id}  {result.name}")
+                else:
+                    skipped += 1
+                    out.print(f"exists  {result.sample_id}  {result.name} (same capture, not added again)")
+                for warning in result.warnings:
+                    console.print(f"[yellow]warning:[/] {folder.name}: {warning}", markup=True, highlight=False)
+                bar.advance(task)
+    finally:
+        store.close()
+    out.print(f"{added} added, {skipped} already in {catalogue}")
+
+
+@app.command()
+def serve(
+    catalogue: CatalogueOption = Path("catalogue"),
+    database_url: DatabaseOption = None,
+    host: Annotated[str, typer.Option(help="Address to listen on.")] = "127.0.0.1",
+    port: Annotated[int, typer.Option(help="Port to listen on.")] = 8000,
+) -> None:
+    """Serve the catalogue's HTTP API (and web pages) until interrupted."""
+    from selvedge.server import run
+    from selvedge.server.settings import Settings
+
+    if not 1 <= port <= 65535:
+        fail(f"--port {port} is not a port number (1-65535)")
+    settings = Settings(catalogue=catalogue, database_url=database_url, host=host, port=port)
+    out.print(f"serving {catalogue} on http://{host}:{port}/  (API docs: http://{host}:{port}/docs)")
+    run(settings)
+
+
+@token_app.command("create")
+def token_create(
+    name: Annotated[str, typer.Option(help="Who or what uses the token.")] = "default",
+    catalogue: CatalogueOption = Path("catalogue"),
+    database_url: DatabaseOption = None,
+) -> None:
+    """Create a bearer token for writes; it is printed once, keep it."""
+    from selvedge.catalogue.store import open_catalogue
+    from selvedge.catalogue.tokens import create_token
+
+    store = open_catalogue(catalogue, url=database_url)
+    try:
+        with store.session() as session:
+            token = create_token(session, name=name)
+    finally:
+        store.close()
+    out.print(token)
+
+
 def _angular_error_against_truth(capture_folder: Path, maps: Path) -> float | None:
     from selvedge.maps.encoding import decode_normals
     from selvedge.maps.io import read_image, read_tiff

@@ -253,3 +253,27 @@ def test_reopen_keeps_everything(built):
             assert sample_access.get_sample(session, sample_id=ids["Forest rib"]).name == "Forest rib"
     finally:
         again.close()
+
+
+def test_filter_values_use_the_vocabulary(built):
+    catalogue, _, _ = built
+    assert query(catalogue, construction="knit").total == 3  # any case, aliases too
+    assert query(catalogue, structure="jersey").total == 2
+    assert query(catalogue, fibre=["cotton", "SILK"]).total == 3
+    with pytest.raises(InputError, match="U3M vocabulary"):
+        query(catalogue, construction="spaceship")
+    with pytest.raises(InputError, match="colour_family 'mauve'"):
+        query(catalogue, colour_family="mauve")
+
+
+def test_given_metadata_overrides_the_capture_under_any_spelling(tmp_path):
+    catalogue = open_catalogue(tmp_path / "cat")
+    try:
+        folder = synthesize(tmp_path / "rib", kind="rib", size=SIZE, seed=4)  # capture.toml says fibre = merino wool
+        sample_id = ingest_capture(catalogue, folder, metadata={"fibres": "cashmere 100%"}).sample_id
+        with catalogue.session() as session:
+            sample = sample_access.get_sample(session, sample_id=sample_id)
+            assert [(f.fibre, f.percent) for f in sample.fibres] == [("Cashmere", 100.0)]
+            assert sample.structure == "1 x 1 rib"
+    finally:
+        catalogue.close()

@@ -223,7 +223,10 @@ def ingest_capture(
     pixel_size = spec.pixel_size_mm or pixel_size_mm
     if pixel_size is None:
         raise InputError(f"{folder}: the capture does not give its pixel size; pass --pixel-size MM")
-    fields = normalise_metadata({**spec.metadata, **(metadata or {})})
+    # Normalise each source first, so an override wins under any spelling of its key (fibre/fibres…).
+    own = normalise_metadata(spec.metadata)
+    given = normalise_metadata(metadata or {})
+    fields = {**own, **given, "extra": {**own.get("extra", {}), **given.get("extra", {})}}
     fields["name"] = normalise_metadata({"name": name})["name"] if name else fields.get("name") or folder.name
 
     staging = catalogue.staging_folder()

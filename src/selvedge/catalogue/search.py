@@ -21,6 +21,7 @@ from sqlalchemy.orm import Session, selectinload
 from selvedge.catalogue import descriptors, fts
 from selvedge.catalogue.index import CatalogueIndex, current_index
 from selvedge.catalogue.models import Sample, SampleFile
+from selvedge.catalogue.vocabulary import canonical
 from selvedge.errors import InputError
 
 #: Facets: the filter name and what it filters on.
@@ -86,6 +87,22 @@ def _integer(name: str, values: list[str], low: int, high: int) -> int:
     return int(raw)
 
 
+def _filter_value(name: str, value: str) -> str:
+    """A filter value as stored: vocabulary spelling, lower-case tags and families; bad ones refused."""
+    if name in ("construction", "structure", "fibre"):
+        return canonical(name, value)
+    if name == "colour_family":
+        family = value.lower()
+        if family not in descriptors.COLOUR_FAMILIES:
+            raise InputError(f"colour_family {value!r} is not known; use one of {', '.join(descriptors.COLOUR_FAMILIES)}")
+        return family
+    if name == "source":
+        if value.lower() not in ("capture", "import"):
+            raise InputError(f"source must be capture or import, got {value!r}")
+        return value.lower()
+    return value.lower() if name == "tag" else value
+
+
 def parse_query(params: Mapping[str, Iterable[str]] | Iterable[tuple[str, str]]) -> SearchQuery:
     """A :class:`SearchQuery` from parameters (a mapping of lists, or (name, value) pairs).
 
@@ -107,7 +124,7 @@ def parse_query(params: Mapping[str, Iterable[str]] | Iterable[tuple[str, str]])
         if len(values) > MAX_VALUES:
             raise InputError(f"{name} has {len(values)} values; the limit is {MAX_VALUES}")
         if values:
-            filters[name] = tuple(v.lower() if name == "tag" else v for v in values)
+            filters[name] = tuple(dict.fromkeys(_filter_value(name, v) for v in values))
     ranges = {name: _number(name, grouped[name]) for name in RANGE_FILTERS if name in grouped}
     for low, high in (("weight_min", "weight_max"), ("width_min", "width_max")):
         if low in ranges and high in ranges and ranges[low] > ranges[high]:

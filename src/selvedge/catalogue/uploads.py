@@ -199,7 +199,6 @@ def _plan(archive: zipfile.ZipFile, limits: UploadLimits) -> tuple[list[_Entry],
         )
     seen: dict[str, str] = {}
     entries: list[_Entry] = []
-    folders: list[tuple[str, ...]] = []
     declared = 0
     for info in infos:
         parts = _check_name(info.filename)
@@ -219,7 +218,6 @@ def _plan(archive: zipfile.ZipFile, limits: UploadLimits) -> tuple[list[_Entry],
                 "re-create the zip with standard (deflate) compression"
             )
         if info.is_dir():
-            folders.append(parts)
             continue
         if _is_junk(parts):
             continue
@@ -252,7 +250,7 @@ def _plan(archive: zipfile.ZipFile, limits: UploadLimits) -> tuple[list[_Entry],
             )
     images = sum(1 for e in entries if e.kind == "image")
     if images > limits.max_images:
-        raise InputError(f"the zip holds {images} images; the limit is {limits.max_images}")
+        raise InputError(f"the zip holds {images} images; the limit is {limits.max_images}, leave the others out")
     return entries, top
 
 
@@ -310,7 +308,7 @@ def _check_image(path: Path, entry: _Entry, limits: UploadLimits) -> None:
     try:
         info = probe_image(path)
     except InputError as exc:
-        message = str(exc).replace(str(path), shown)
+        message = str(exc).replace(str(path), repr(shown))
         raise InputError(f"zip entry {message}") from None
     if info.pixels > limits.max_pixels:
         raise InputError(

@@ -43,7 +43,9 @@ _ALIASES = {
                   "taffeta": "TafFeta", "twill s": "Twill - left hand (S)", "twill z": "Twill - right hand (Z)",
                   "basket": "other", "basketweave": "other", "terry": "Terry loop"},
     "fibre": {"elastane (spandex)": "Elastane", "polyamide": "Polyamid", "polypropylene": "Polypropylen",
-              "viscose": "Rayon", "lycra": "Lycra", "merino": "Wool", "virgin wool": "Virgin Wool"},
+              "viscose": "Rayon", "lycra": "Lycra", "merino": "Wool", "merino wool": "Wool",
+              "virgin wool": "Virgin Wool", "cashmere wool": "Cashmere", "lambswool": "Wool",
+              "polyester (recycled)": "Recycled Polyester", "recycled polyester": "Recycled Polyester"},
 }
 _TABLES = {"construction": CONSTRUCTIONS, "structure": STRUCTURES, "fibre": FIBRES}
 _LOOKUP = {

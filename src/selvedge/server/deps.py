@@ -1,0 +1,63 @@
+"""Dependencies the routes declare: settings, the open catalogue, a database session, the write token."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Annotated
+
+from fastapi import Depends, Request
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
+from sqlalchemy.orm import Session
+
+from selvedge.catalogue import tokens
+from selvedge.catalogue.store import Catalogue
+from selvedge.server.errors import ApiError
+from selvedge.server.settings import Settings
+
+
+def get_settings(request: Request) -> Settings:
+    return request.app.state.settings
+
+
+def get_catalogue(request: Request) -> Catalogue:
+    """The catalogue the app opened at start-up (closed at shutdown)."""
+    return request.app.state.catalogue
+
+
+SettingsDep = Annotated[Settings, Depends(get_settings)]
+CatalogueDep = Annotated[Catalogue, Depends(get_catalogue)]
+
+
+def get_session(catalogue: CatalogueDep) -> Iterator[Session]:
+    """One database session per request."""
+    with catalogue.session() as session:
+        yield session
+
+
+SessionDep = Annotated[Session, Depends(get_session)]
+
+bearer = HTTPBearer(
+    auto_error=False,
+    scheme_name="token",
+    description="A write token from `selvedge token create NAME`, sent as `Authorization: Bearer <token>`.",
+)
+
+
+def require_token(
+    session: SessionDep,
+    credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)],
+) -> str:
+    """The bearer token of a write, checked: missing → 401, not a live token → 403."""
+    if credentials is None or not credentials.credentials:
+        raise ApiError(
+            401,
+            "unauthorized",
+            "This needs a write token; send 'Authorization: Bearer <token>' (create one with 'selvedge token create').",
+            headers={"WWW-Authenticate": "Bearer"},
+        )
+    if not tokens.verify_token(session, token=credentials.credentials):
+        raise ApiError(403, "forbidden", "That token is not valid (revoked or mistyped); use a live write token.")
+    return credentials.credentials
+
+
+TokenDep = Annotated[str, Depends(require_token)]

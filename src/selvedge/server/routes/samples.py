@@ -1,0 +1,301 @@
+"""/api/samples: search with facets, one sample, similar samples, and the writes (upload, edit, delete)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import threading
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from fastapi import APIRouter, Path as PathParam, Query, Request, Response, status
+from fastapi.concurrency import run_in_threadpool
+
+from selvedge.catalogue import samples as sample_access
+from selvedge.catalogue import search as catalogue_search
+from selvedge.catalogue.ingest import ingest_capture
+from selvedge.catalogue.metadata import normalise_metadata
+from selvedge.catalogue.uploads import extract_capture_zip
+from selvedge.errors import InputError
+from selvedge.server import present, schemas
+from selvedge.server.deps import CatalogueDep, SessionDep, SettingsDep, TokenDep
+from selvedge.server.errors import ApiError
+from selvedge.server.multipart import receive_upload
+from selvedge.server.openapi import error_responses
+
+router = APIRouter(prefix="/api/samples", tags=["samples"])
+
+SampleId = Annotated[str, PathParam(description="The sample's id (a UUID).")]
+
+#: One ingest at a time: a capture is CPU-bound, and SQLite has one writer.
+_ingest_lock = threading.Lock()
+
+_LIST_HELP = " Repeat the parameter for several values (OR); different parameters AND together."
+
+
+def _not_found(sample_id: str) -> ApiError:
+    return ApiError(404, "not_found", f"No sample {sample_id!r}; list samples with GET /api/samples.")
+
+
+@router.get(
+    "",
+    response_model=schemas.SampleList,
+    summary="Search samples",
+    description=(
+        "Full-text search, facet filters, colour search and sorting, one page at a time. "
+        "Repeat a filter for OR within it (`construction=Knit&construction=Woven`); different filters AND "
+        "together; `weight_min`/`weight_max` and `width_min`/`width_max` are inclusive ranges. "
+        "Facet counts in `meta.facets` are disjunctive: each facet is counted with every other filter applied. "
+        "Unknown parameters are refused (400 `unknown_filter`) so typos do not silently widen a search."
+    ),
+    responses=error_responses(400, 422),
+)
+def list_samples(
+    request: Request,
+    session: SessionDep,
+    q: Annotated[str | None, Query(description="Words to find in names, descriptions, fibres, tags, supplier… "
+                                               "(every word, as a prefix).", max_length=200)] = None,
+    construction: Annotated[list[str] | None, Query(description="U3M material type, e.g. Knit." + _LIST_HELP)] = None,
+    structure: Annotated[list[str] | None, Query(description="U3M construction, e.g. Single jersey." + _LIST_HELP)] = None,
+    fibre: Annotated[list[str] | None, Query(description="U3M fibre, e.g. Cotton." + _LIST_HELP)] = None,
+    colour_family: Annotated[list[str] | None, Query(description="Colour family, e.g. blue." + _LIST_HELP)] = None,
+    supplier: Annotated[list[str] | None, Query(description="Supplier name." + _LIST_HELP)] = None,
+    tag: Annotated[list[str] | None, Query(description="Tag (case-insensitive)." + _LIST_HELP)] = None,
+    source: Annotated[list[str] | None, Query(description="capture or import." + _LIST_HELP)] = None,
+    weight_min: Annotated[float | None, Query(ge=0, description="Lowest weight, g/m² (inclusive).")] = None,
+    weight_max: Annotated[float | None, Query(ge=0, description="Highest weight, g/m² (inclusive).")] = None,
+    width_min: Annotated[float | None, Query(ge=0, description="Lowest fabric width, cm (inclusive).")] = None,
+    width_max: Annotated[float | None, Query(ge=0, description="Highest fabric width, cm (inclusive).")] = None,
+    color: Annotated[str | None, Query(pattern=r"^#?[0-9a-fA-F]{6}$", description="Find samples near this sRGB "
+                                       "colour (hex, `1f2a44` or `#1f2a44`); sorts by colour distance unless "
+                                       "`sort` says otherwise.")] = None,
+    sort: Annotated[Literal["relevance", "name", "-name", "created", "-created", "weight", "-weight", "colour"] | None,
+                    Query(description="Order: relevance (default with q), colour (default with color), name, "
+                                      "created, weight; '-' for descending. Default -created.")] = None,
+    page: Annotated[int, Query(ge=1, le=100_000, description="Page number, from 1.")] = 1,
+    per_page: Annotated[int, Query(ge=1, le=catalogue_search.MAX_PER_PAGE,
+                                   description="Samples per page (1 to 100).")] = 24,
+    facets: Annotated[bool, Query(description="Include facet counts in meta.facets.")] = True,
+) -> schemas.SampleList:
+    # The declared parameters document the API; the search reads the raw pairs (repeats included).
+    pairs = request.query_params.multi_items()
+    known = catalogue_search.FILTER_NAMES
+    unknown = [name for name, _ in pairs if name not in known]
+    if unknown:
+        raise ApiError(
+            400, "unknown_filter",
+            f"Unknown filter {unknown[0]!r}; known filters: {', '.join(known)}.",
+            detail={"parameter": unknown[0], "known": list(known)},
+        )
+    query = catalogue_search.parse_query(pairs)
+    result = catalogue_search.search(session, query)
+    pages = math.ceil(result.total / query.per_page) if result.total else 0
+    grouped: dict[str, list[str]] = {}
+    for name, value in pairs:
+        grouped.setdefault(name, []).append(value)
+    effective_sort = query.sort or ("colour" if query.colour_lab else "relevance" if query.q else "-created")
+    return schemas.SampleList(
+        data=[present.sample_summary(request, s, distance=result.distances.get(s.id)) for s in result.items],
+        meta=schemas.PageMeta(
+            total=result.total, page=query.page, per_page=query.per_page, pages=pages, sort=effective_sort,
+            query=grouped,
+            facets=present.facets(result.facets, query.filters, query.ranges, catalogue_search.WEIGHT_BUCKETS)
+            if query.facets else None,
+        ),
+        links=present.page_links(request, page=query.page, pages=pages),
+    )
+
+
+@router.get(
+    "/{sample_id}",
+    response_model=schemas.SampleResponse,
+    summary="Get a sample",
+    description="Everything about one sample: metadata, physical size, repeat, colours, capture record and its "
+                "files (content-addressed URLs under /files, cacheable forever).",
+    responses=error_responses(404, 422),
+)
+def get_sample(request: Request, session: SessionDep, sample_id: SampleId) -> schemas.SampleResponse:
+    sample = sample_access.get_sample(session, sample_id=sample_id)
+    if sample is None:
+        raise _not_found(sample_id)
+    return schemas.SampleResponse(data=present.sample_public(request, sample), meta=schemas.SampleMeta())
+
+
+@router.get(
+    "/{sample_id}/similar",
+    response_model=schemas.SimilarList,
+    summary="Similar samples",
+    description="Samples most alike this one, best first: by relief (`surface`: cosine similarity of surface "
+                "descriptors, 1 = alike) or by colour (`color`: CIEDE2000 between dominant colours, 0 = same).",
+    responses=error_responses(400, 404, 422),
+)
+def similar_samples(
+    request: Request,
+    session: SessionDep,
+    sample_id: SampleId,
+    by: Annotated[Literal["surface", "color", "colour"], Query(description="surface (relief) or color (colour).")] = "surface",
+    limit: Annotated[int, Query(ge=1, le=catalogue_search.MAX_PER_PAGE, description="How many (1 to 100).")] = 12,
+) -> schemas.SimilarList:
+    if sample_access.get_sample(session, sample_id=sample_id) is None:
+        raise _not_found(sample_id)
+    ranked = catalogue_search.similar(session, sample_id=sample_id, by=by, limit=limit)
+    return schemas.SimilarList(
+        data=[present.similar_sample(request, sample, score) for sample, score in ranked],
+        meta=schemas.SimilarMeta(sample_id=sample_id, by=by, limit=limit, count=len(ranked)),
+        links=schemas.SummaryLinks(self=str(request.url.path) + (f"?{request.url.query}" if request.url.query else "")),
+    )
+
+
+_UPLOAD_BODY = {
+    "required": True,
+    "content": {
+        "multipart/form-data": {
+            "schema": {
+                "type": "object",
+                "required": ["file"],
+                "properties": {
+                    "file": {
+                        "type": "string",
+                        "format": "binary",
+                        "contentMediaType": "application/zip",
+                        "description": "A zip of one capture folder (capture.toml, DiLiGenT or .lp layout), its "
+                                       "files at the zip's root or inside one top folder.",
+                    },
+                    "metadata": {
+                        "type": "string",
+                        "contentMediaType": "application/json",
+                        "description": "Optional JSON object of metadata fields (name, construction, structure, "
+                                       "fibres, weight_gsm, width_cm, supplier, tags…); overrides the capture's own.",
+                        "examples": ['{"construction": "Knit", "structure": "Single jersey", "weight_gsm": 180}'],
+                    },
+                    "name": {"type": "string", "description": "Optional sample name (overrides the metadata)."},
+                },
+            }
+        }
+    },
+}
+
+
+def _parse_metadata(raw: str | None) -> dict[str, Any]:
+    if raw is None or not raw.strip():
+        return {}
+    try:
+        value = json.loads(raw)
+    except ValueError as exc:
+        raise ApiError(400, "invalid_value", f"metadata is not valid JSON ({exc.msg} at character {exc.pos}); "
+                                             "send a JSON object.") from None
+    if not isinstance(value, dict):
+        raise ApiError(400, "invalid_value", "metadata must be a JSON object of field: value pairs.")
+    return value
+
+
+def _clean(message: str, folder: Path, staging: Path) -> str:
+    """A capture error without the server's staging paths."""
+    text = message.replace(str(folder) + os.sep, "").replace(str(folder), folder.name)
+    return text.replace(str(staging) + os.sep, "").replace(str(staging), "upload")
+
+
+def _ingest(catalogue, folder: Path, staging: Path, *, name: str | None, metadata: dict[str, Any]):
+    with _ingest_lock:
+        try:
+            return ingest_capture(catalogue, folder, name=name, metadata=metadata)
+        except ValueError as exc:  # InputError, and the numerics' ValueErrors (which say what to fix)
+            raise ApiError(400, "bad_capture", _clean(str(exc), folder, staging)) from None
+
+
+@router.post(
+    "",
+    status_code=status.HTTP_201_CREATED,
+    response_model=schemas.SampleResponse,
+    summary="Upload a capture",
+    description=(
+        "Upload a zip of a capture folder (multipart field `file`) with optional `metadata` (a JSON object) and "
+        "`name`. The capture is checked (zip safety, sizes, image headers), run and stored as a sample: 201 with "
+        "its `Location`. If the same capture is already in, 200 with `meta.created = false` and that sample. "
+        "Any bad input is a 4xx and nothing is stored. Needs a write token."
+    ),
+    openapi_extra={"requestBody": _UPLOAD_BODY},
+    responses={
+        200: {"model": schemas.SampleResponse, "description": "That capture was already in the catalogue."},
+        **error_responses(400, 401, 403, 413, 415),
+    },
+)
+async def create_sample(
+    request: Request, response: Response, token: TokenDep, catalogue: CatalogueDep, settings: SettingsDep
+) -> schemas.SampleResponse:
+    limits = settings.upload_limits()
+    staging = await run_in_threadpool(catalogue.staging_folder)
+    try:
+        upload = await receive_upload(
+            request, staging / "upload.zip", file_fields=("file",), text_fields=("metadata", "name"),
+            max_file_bytes=limits.max_bytes,
+        )
+        metadata = _parse_metadata(upload.fields.get("metadata"))
+        name = upload.fields.get("name") or None
+        try:  # check the metadata before the capture runs
+            normalise_metadata({**metadata, **({"name": name} if name else {})})
+        except InputError as exc:
+            raise ApiError(400, "invalid_value", str(exc)) from None
+        stem = None
+        if upload.filename:
+            base = upload.filename.replace("\\", "/").rsplit("/", 1)[-1]
+            stem = base[:-4] if base.lower().endswith(".zip") else base
+        try:
+            folder = await run_in_threadpool(
+                extract_capture_zip, upload.path, staging / "capture", limits=limits, folder_name=stem
+            )
+        except InputError as exc:
+            raise ApiError(400, "bad_upload", str(exc)) from None
+        result = await run_in_threadpool(_ingest, catalogue, folder, staging, name=name, metadata=metadata)
+    finally:
+        await run_in_threadpool(shutil.rmtree, staging, True)
+
+    def load():
+        with catalogue.session() as session:
+            return sample_access.get_sample(session, sample_id=result.sample_id)
+
+    sample = await run_in_threadpool(load)
+    if sample is None:  # deleted in between
+        raise _not_found(result.sample_id)
+    location = present.sample_url(present.root(request), sample.id)
+    response.headers["Location"] = location
+    if not result.created:
+        response.status_code = status.HTTP_200_OK
+    return schemas.SampleResponse(
+        data=present.sample_public(request, sample),
+        meta=schemas.SampleMeta(created=result.created, warnings=list(result.warnings)),
+    )
+
+
+@router.patch(
+    "/{sample_id}",
+    response_model=schemas.SampleResponse,
+    summary="Change a sample's metadata",
+    description="Change metadata fields: absent fields stay as they are, `null` clears one (not `name`). Values are "
+                "checked like a capture's metadata (U3M vocabulary, ranges). Needs a write token.",
+    responses=error_responses(400, 401, 403, 404, 422),
+)
+def update_sample(
+    request: Request, session: SessionDep, token: TokenDep, sample_id: SampleId, changes: schemas.SampleUpdate
+) -> schemas.SampleResponse:
+    values = changes.model_dump(exclude_unset=True)
+    sample = sample_access.update_sample(session, sample_id=sample_id, changes=values)
+    if sample is None:
+        raise _not_found(sample_id)
+    return schemas.SampleResponse(data=present.sample_public(request, sample), meta=schemas.SampleMeta())
+
+
+@router.delete(
+    "/{sample_id}",
+    status_code=status.HTTP_204_NO_CONTENT,
+    response_class=Response,
+    summary="Delete a sample",
+    description="Delete a sample, its rows and the stored files no other sample shares. Needs a write token.",
+    responses=error_responses(401, 403, 404, 422),
+)
+def delete_sample(catalogue: CatalogueDep, token: TokenDep, sample_id: SampleId) -> Response:
+    if not sample_access.delete_sample(catalogue, sample_id=sample_id):
+        raise _not_found(sample_id)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)

@@ -1,0 +1,331 @@
+"""The API's request and response bodies (pydantic), as the OpenAPI schema documents them.
+
+Every success is an envelope ``{"data": ..., "meta": {...}}`` (lists add
+``"links"``); every failure is :class:`ErrorBody`.  URLs in bodies are
+root-relative paths (``/api/samples/…``, ``/files/<sha256>.png``); file URLs
+are content-addressed, so they never change and can be cached forever.
+"""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any, Generic, TypeVar
+
+from pydantic import BaseModel, ConfigDict, Field, model_serializer
+
+DataT = TypeVar("DataT")
+MetaT = TypeVar("MetaT")
+
+
+# --------------------------------------------------------------------------- envelope and errors
+
+
+class Envelope(BaseModel, Generic[DataT, MetaT]):
+    """Every successful response: the payload under ``data``, facts about it under ``meta``."""
+
+    data: DataT
+    meta: MetaT
+
+
+class EmptyMeta(BaseModel):
+    """No facts about this payload."""
+
+    model_config = ConfigDict(extra="forbid")
+
+
+class ErrorDetail(BaseModel):
+    status: int = Field(description="The HTTP status, repeated.", examples=[400])
+    code: str = Field(
+        description=(
+            "Machine-readable reason: not_found, unknown_filter, invalid_value, validation_error, unauthorized, "
+            "forbidden, payload_too_large, unsupported_media_type, bad_upload, bad_capture, method_not_allowed, "
+            "internal_error."
+        ),
+        examples=["unknown_filter"],
+    )
+    message: str = Field(description="One sentence that says what went wrong and what to fix.")
+    detail: Any | None = Field(None, description="Optional structured detail (e.g. each validation error).")
+
+
+class ErrorBody(BaseModel):
+    """Every error response."""
+
+    error: ErrorDetail
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {"error": {"status": 400, "code": "unknown_filter",
+                           "message": "Unknown filter 'colour'; known filters: q, construction, …",
+                           "detail": {"parameter": "colour", "known": ["q", "construction"]}}}
+            ]
+        }
+    )
+
+
+# --------------------------------------------------------------------------- sample parts
+
+
+class FibrePart(BaseModel):
+    fibre: str = Field(description="U3M fibre name (see /api/vocabulary).", examples=["Cotton"])
+    percent: float = Field(description="Share of the fibre, percent; the parts add up to 100.", examples=[95])
+
+
+class Physical(BaseModel):
+    width_mm: float | None = Field(description="Width of the captured area, mm.")
+    height_mm: float | None = Field(description="Height of the captured area, mm.")
+    pixel_size_mm: float | None = Field(description="Size of one map pixel on the swatch, mm.")
+    width_px: int = Field(description="Map width, pixels.")
+    height_px: int = Field(description="Map height, pixels.")
+
+
+class Repeat(BaseModel):
+    x_mm: float | None = Field(description="Seamless tile width, mm.")
+    y_mm: float | None = Field(description="Seamless tile height, mm.")
+
+
+class DominantColour(BaseModel):
+    hex: str = Field(description="sRGB hex of the colour.", examples=["#1f2a44"])
+    lab: list[float] = Field(description="CIELAB (D65) of the colour, [L, a, b].")
+    weight: float = Field(description="Fraction of the sample's area in this colour.")
+    family: str | None = Field(None, description="Colour family (a coarse name such as blue, red, neutral).")
+
+
+class Colour(BaseModel):
+    family: str | None = Field(description="Colour family of the dominant colour.")
+    dominant: list[DominantColour] = Field(description="Dominant colours, largest first.")
+
+
+class CaptureInfo(BaseModel):
+    """How the maps were made (from the capture's record)."""
+
+    model_config = ConfigDict(extra="allow")
+
+    method: str | None = Field(None, description="Photometric-stereo solver: ls or robust.")
+    integration: str | None = Field(None, description="Height integration: fc, dct or masked.")
+    statistics: dict[str, Any] | None = Field(None, description="Residual, shadowed / highlight / saturated fractions…")
+    lights: list[Any] | None = Field(None, description="The lights the capture used.")
+    warnings: list[str] | None = Field(None, description="Warnings the capture raised.")
+
+
+class FileLink(BaseModel):
+    url: str = Field(description="Content-addressed URL of the file (immutable, cacheable).",
+                     examples=["/files/9f86d081884c7d659a2feaa0c55ad015a3bf4f1b2b0b822cd15d6c15b0f00a08.png"])
+    media_type: str = Field(examples=["image/png"])
+    width: int | None = Field(None, description="Image width, pixels.")
+    height: int | None = Field(None, description="Image height, pixels.")
+    bytes: int = Field(description="File size, bytes.")
+
+
+class SampleLinks(BaseModel):
+    self: str = Field(description="This sample.")
+    similar_surface: str = Field(description="Samples with a similar relief.")
+    similar_colour: str = Field(description="Samples with a similar colour.")
+    thumbnail: str | None = Field(None, description="A small relit preview (JPEG).")
+
+
+class SummaryColour(BaseModel):
+    family: str | None = None
+    hex: str | None = Field(None, description="sRGB hex of the dominant colour.")
+
+
+class SummaryLinks(BaseModel):
+    self: str
+
+
+# --------------------------------------------------------------------------- samples
+
+
+class SamplePublic(BaseModel):
+    """A sample with everything the catalogue knows about it."""
+
+    id: str = Field(description="Sample id (UUID).")
+    name: str
+    article_number: str | None
+    description: str | None
+    construction: str | None = Field(description="U3M material type: Knit, Woven…")
+    structure: str | None = Field(description="U3M construction: Single jersey, Twill…")
+    fibres: list[FibrePart]
+    weight_gsm: float | None = Field(description="Weight, g/m².")
+    width_cm: float | None = Field(description="Fabric width, cm.")
+    colour_names: list[str]
+    supplier: str | None
+    tags: list[str]
+    extra: dict[str, Any] = Field(description="Other metadata, key: value.")
+    source: str = Field(description="Where the sample came from: capture or import.")
+    created_at: datetime
+    updated_at: datetime
+    physical: Physical
+    repeat: Repeat | None = Field(description="The seamless repeat tile, when one was found.")
+    colour: Colour
+    capture: CaptureInfo
+    files: dict[str, FileLink] = Field(
+        description=(
+            "Files by role: map/albedo, map/normal, map/height, map/height-float, map/gloss, map/confidence, "
+            "web/albedo, web/normal (and @size levels), tile/*, thumbnail, photo/original/NN, photo/web/NN, "
+            "capture/record, capture/report."
+        )
+    )
+    links: SampleLinks
+
+
+class SampleSummary(BaseModel):
+    """A sample as lists show it."""
+
+    id: str
+    name: str
+    construction: str | None
+    structure: str | None
+    fibres: list[FibrePart]
+    colour: SummaryColour
+    weight_gsm: float | None
+    thumbnail: str | None = Field(description="URL of the thumbnail (JPEG).")
+    colour_distance: float | None = Field(
+        None, description="CIEDE2000 distance to the searched colour (only with a color search)."
+    )
+    links: SummaryLinks
+
+
+class SimilarSample(SampleSummary):
+    score: float = Field(
+        description="Surface: cosine similarity of relief descriptors (1 = alike). Color: CIEDE2000 distance (0 = same)."
+    )
+
+
+class SampleMeta(BaseModel):
+    """For a write: whether a sample was created (false: that capture was already in) and capture warnings."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    created: bool | None = Field(None, description="Uploads: false when the same capture was already in.")
+    warnings: list[str] | None = Field(None, description="Uploads: warnings the capture raised.")
+
+    @model_serializer(mode="wrap")
+    def _drop_unset(self, handler):
+        return {k: v for k, v in handler(self).items() if v is not None}
+
+
+class SampleResponse(Envelope[SamplePublic, SampleMeta]):
+    """One sample."""
+
+
+class SampleUpdate(BaseModel):
+    """Changes to a sample's metadata: absent fields stay, ``null`` clears a field (not ``name``).
+
+    Values are checked like a capture's metadata: construction, structure and
+    fibres must be in the U3M vocabulary (see /api/vocabulary), weights from
+    1 to 5000 g/m², widths from 1 to 1000 cm, fibre percentages adding up to 100.
+    """
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={"examples": [{"name": "Navy jersey, washed", "tags": ["basics", "washed"],
+                                         "fibres": "cotton 95%, elastane 5%", "weight_gsm": 185}]},
+    )
+
+    name: str | None = Field(None, description="Display name (1 to 200 characters).")
+    article_number: str | None = None
+    description: str | None = None
+    construction: str | None = Field(None, description="U3M material type, e.g. Knit or Woven.")
+    structure: str | None = Field(None, description="U3M construction, e.g. Single jersey.")
+    fibres: str | list[FibrePart] | None = Field(
+        None, description="'cotton 95%, elastane 5%' or a list of {fibre, percent}."
+    )
+    weight_gsm: float | None = Field(None, description="Weight, g/m² (1 to 5000).")
+    width_cm: float | None = Field(None, description="Fabric width, cm (1 to 1000).")
+    colour_names: list[str] | None = None
+    supplier: str | None = None
+    tags: list[str] | None = Field(None, description="Tags (lower-cased), replacing the current ones.")
+    extra: dict[str, str | int | float | bool | list[str | int | float | bool]] | None = Field(
+        None, description="Other metadata, key: value; replaces the current extra metadata."
+    )
+
+
+# --------------------------------------------------------------------------- lists
+
+
+class FacetValue(BaseModel):
+    value: str = Field(description="The value to filter on (for weight, the bucket's label).")
+    count: int = Field(description="Samples the search would give with this value chosen.")
+    selected: bool = Field(description="Whether the current search filters on this value.")
+    min: float | None = Field(None, description="Range facets: lower bound (inclusive).")
+    max: float | None = Field(None, description="Range facets: upper bound (exclusive).")
+
+
+class Facet(BaseModel):
+    parameter: str = Field(description="The query parameter that filters on this facet (weight: weight_min/weight_max).")
+    values: list[FacetValue]
+
+
+class PageMeta(BaseModel):
+    total: int = Field(description="Samples matching the search.")
+    page: int = Field(description="This page, from 1.")
+    per_page: int
+    pages: int = Field(description="Number of pages (0 when nothing matched).")
+    sort: str = Field(description="The order used.")
+    query: dict[str, list[str]] = Field(description="The search's parameters as received.")
+    facets: dict[str, Facet] | None = Field(
+        None, description="Facet counts (disjunctive: each facet counted with every other filter applied)."
+    )
+
+
+class PageLinks(BaseModel):
+    self: str
+    first: str
+    last: str | None
+    next: str | None
+    prev: str | None
+
+
+class SampleList(Envelope[list[SampleSummary], PageMeta]):
+    """One page of search results."""
+
+    links: PageLinks
+
+
+class SimilarMeta(BaseModel):
+    sample_id: str
+    by: str = Field(description="surface or color.")
+    limit: int
+    count: int
+
+
+class SimilarList(Envelope[list[SimilarSample], SimilarMeta]):
+    """Samples most alike one, best first."""
+
+    links: SummaryLinks
+
+
+# --------------------------------------------------------------------------- service
+
+
+class Health(BaseModel):
+    status: str = Field(examples=["ok"])
+    version: str
+    samples: int = Field(description="Samples in the catalogue.")
+
+
+class HealthResponse(Envelope[Health, EmptyMeta]):
+    """The server is up and its catalogue readable."""
+
+
+class WeightBucket(BaseModel):
+    label: str
+    min: float
+    max: float
+
+
+class Vocabulary(BaseModel):
+    constructions: list[str] = Field(description="U3M material types (construction).")
+    structures: list[str] = Field(description="U3M constructions (structure).")
+    fibres: list[str] = Field(description="U3M fibre names.")
+    colour_families: list[str]
+    filters: list[str] = Field(description="Query parameters GET /api/samples takes.")
+    facets: list[str]
+    sorts: list[str]
+    weight_buckets: list[WeightBucket]
+    max_per_page: int
+
+
+class VocabularyResponse(Envelope[Vocabulary, EmptyMeta]):
+    """Controlled vocabularies and search parameters, for forms and filters."""

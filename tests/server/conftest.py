@@ -1,0 +1,181 @@
+"""A real server on loopback over a small real catalogue, for tests that speak HTTP to it."""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import httpx
+import pytest
+
+from selvedge.catalogue import tokens
+from selvedge.catalogue.ingest import ingest_capture
+from selvedge.catalogue.store import open_catalogue
+from selvedge.synth import default_lights, synthesize
+
+SIZE = (96, 96)
+
+#: (key, kind, colours, metadata) of the catalogue the server starts with.
+SAMPLES = (
+    ("navy_jersey", "jersey", ["1f2a44"], {
+        "name": "Navy jersey", "construction": "knit", "structure": "jersey", "fibre": "cotton 95%, elastane 5%",
+        "weight_gsm": 180, "supplier": "Aurora", "tags": "basics,t-shirt", "width_cm": 150}),
+    ("red_jersey", "jersey", ["b3262e"], {
+        "name": "Red jersey", "construction": "knit", "structure": "jersey", "fibre": "cotton 100%",
+        "weight_gsm": 170, "supplier": "Aurora", "tags": "basics"}),
+    ("navy_twill", "twill", ["1f2a44", "1f2a44"], {
+        "name": "Navy twill", "construction": "woven", "structure": "twill", "fibre": "wool 100%",
+        "weight_gsm": 320, "supplier": "Denim Works", "tags": "suiting"}),
+    ("forest_rib", "rib", ["3d5a40"], {
+        "name": "Forest rib", "construction": "knit", "structure": "rib", "fibre": "wool 70%, polyamide 30%",
+        "weight_gsm": 260, "supplier": "Sole", "tags": "knitwear,winter"}),
+)
+
+#: Upload limits of the test server, set through its environment.
+LIMITS_ENV = {
+    "SELVEDGE_MAX_UPLOAD_BYTES": str(4 << 20),
+    "SELVEDGE_MAX_UPLOAD_IMAGES": "10",
+    "SELVEDGE_MAX_UPLOAD_ENTRIES": "40",
+    "SELVEDGE_MAX_UPLOAD_PIXELS": str(4_000_000),
+}
+
+
+@dataclass
+class Server:
+    url: str
+    client: httpx.Client
+    token: str
+    root: Path  # catalogue folder
+    captures: dict[str, Path]
+    ids: dict[str, str]
+    work: Path  # scratch space for the tests
+    process: subprocess.Popen = field(repr=False)
+
+    def auth(self, token: str | None = None) -> dict[str, str]:
+        return {"Authorization": f"Bearer {token or self.token}"}
+
+    def blobs(self) -> set[str]:
+        return {p.name for p in (self.root / "blobs").glob("??/*")}
+
+    def staging(self) -> set[str]:
+        return {p.name for p in (self.root / "tmp").iterdir()}
+
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def _build_catalogue(base: Path) -> tuple[Path, dict[str, Path], dict[str, str], str]:
+    root = base / "catalogue"
+    catalogue = open_catalogue(root)
+    captures, ids = {}, {}
+    try:
+        for k, (key, kind, colours, metadata) in enumerate(SAMPLES):
+            folder = synthesize(base / "captures" / key, kind=kind, size=SIZE, colours=colours, seed=k,
+                                lights=default_lights(8, slant=45.0, tilt_offset=10.0 * k))
+            captures[key] = folder
+            ids[key] = ingest_capture(catalogue, folder, metadata=metadata).sample_id
+        with catalogue.session() as session:
+            token = tokens.create_token(session, name="tests")
+    finally:
+        catalogue.close()
+    return root, captures, ids, token
+
+
+def _command(root: Path, port: int) -> list[str]:
+    """``selvedge serve`` as a user runs it, when the command line has it; else the library's ``run``."""
+    from selvedge import cli
+
+    commands = {info.name or info.callback.__name__ for info in cli.app.registered_commands if info.callback}
+    executable = Path(sys.executable).with_name("selvedge")
+    if "serve" in commands and executable.is_file():
+        return [str(executable), "serve", "--catalogue", str(root), "--port", str(port)]
+    return [sys.executable, "-c", "from selvedge.server import run; run()"]
+
+
+def _start(root: Path, port: int, log: Path, extra_env: dict[str, str] | None = None) -> subprocess.Popen:
+    # Settings come from the environment (the upload limits always do; the CLI may pass the rest).
+    env = {**os.environ, **LIMITS_ENV, "SELVEDGE_CATALOGUE": str(root), "SELVEDGE_PORT": str(port),
+           "SELVEDGE_HOST": "127.0.0.1", **(extra_env or {})}
+    with open(log, "wb") as handle:
+        return subprocess.Popen(_command(root, port), env=env, stdout=handle, stderr=subprocess.STDOUT)
+
+
+def _wait_ready(process: subprocess.Popen, url: str, log: Path, timeout: float = 30.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if process.poll() is not None:
+            raise RuntimeError(f"server exited with {process.returncode}:\n{log.read_text(errors='replace')}")
+        try:
+            if httpx.get(f"{url}/api/health", timeout=1.0).status_code == 200:
+                return
+        except httpx.TransportError:
+            pass
+        time.sleep(0.05)
+    raise RuntimeError(f"server did not answer within {timeout} s:\n{log.read_text(errors='replace')}")
+
+
+def start_server(root: Path, log: Path, extra_env: dict[str, str] | None = None) -> tuple[subprocess.Popen, str]:
+    """A server process on a free loopback port, answering; returns it and its base URL."""
+    for attempt in range(3):  # a free port can be taken between the probe and the bind
+        port = _free_port()
+        process = _start(root, port, log, extra_env)
+        url = f"http://127.0.0.1:{port}"
+        try:
+            _wait_ready(process, url, log)
+            return process, url
+        except RuntimeError:
+            process.kill()
+            process.wait()
+            if attempt == 2:
+                raise
+    raise AssertionError("unreachable")
+
+
+def stop_server(process: subprocess.Popen, log: Path) -> None:
+    process.terminate()
+    try:
+        process.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
+    text = log.read_text(errors="replace")
+    assert "Traceback" not in text, text  # no request ended in an unexpected error
+
+
+@pytest.fixture(scope="session")
+def server(tmp_path_factory) -> Server:
+    base = tmp_path_factory.mktemp("server")
+    root, captures, ids, token = _build_catalogue(base)
+    log = base / "server.log"
+    process, url = start_server(root, log)
+    work = base / "work"
+    work.mkdir()
+    client = httpx.Client(base_url=url, timeout=30.0)
+    try:
+        yield Server(url=url, client=client, token=token, root=root, captures=captures, ids=ids, work=work,
+                     process=process)
+    finally:
+        client.close()
+        stop_server(process, log)
+
+
+def assert_error(response: httpx.Response, status: int, code: str, *fragments: str) -> dict:
+    """The response is the error envelope with this status and code, its message naming ``fragments``."""
+    assert response.status_code == status, response.text
+    assert response.headers["content-type"].startswith("application/json")
+    body = response.json()
+    assert set(body) == {"error"}, body
+    error = body["error"]
+    assert error["status"] == status and error["code"] == code, error
+    assert isinstance(error["message"], str) and error["message"], error
+    for fragment in fragments:
+        assert fragment.lower() in error["message"].lower(), error["message"]
+    return error
