@@ -127,14 +127,21 @@ def build_derivatives(maps_dir: Path) -> tuple[list[StoredFile], dict[str, Any]]
         if item.extension in ("png", "tif"):
             item.width, item.height = w, h
 
+    # albedo.png is scaled so its brightest percentile is white; what a viewer shows is the
+    # reflectance itself (navy stays navy), so the web derivatives undo that scale.
+    scale = record["maps"]["albedo.png"]["scale"]
+    linear = encoding.srgb_to_linear(albedo8[..., :3] / 255.0) / scale
+    reflectance8 = encoding.linear_to_srgb8(linear)
+    if albedo8.shape[2] == 4:
+        reflectance8 = np.dstack([reflectance8, albedo8[..., 3]])
     normal_web = web.web_normal(normal16, gloss8)
-    albedo_web = web.web_albedo(albedo8)
+    albedo_web = web.web_albedo(reflectance8)
     files += [_png("web/normal", normal_web), _png("web/albedo", albedo_web)]
     for size, image in web.levels(normal_web, normals=True).items():
         files.append(_png(f"web/normal@{size}", image))
     for size, image in web.levels(albedo_web).items():
         files.append(_png(f"web/albedo@{size}", image))
-    files.append(_jpeg("thumbnail", web.relit_thumbnail(albedo8, normal16)))
+    files.append(_jpeg("thumbnail", web.relit_thumbnail(albedo_web, normal16)))
 
     # The seamless repeat tile, from the relief (colour can repeat differently from structure).
     normals = encoding.decode_normals(normal16)
@@ -161,9 +168,7 @@ def build_derivatives(maps_dir: Path) -> tuple[list[StoredFile], dict[str, Any]]
             "tile_mm": [tile_w * pixel_size, tile_h * pixel_size] if pixel_size else None,
         }
 
-    # Colour from the linear albedo (undo the map's white scaling), relief from geometry only.
-    scale = record["maps"]["albedo.png"]["scale"]
-    linear = encoding.srgb_to_linear(albedo8[..., :3] / 255.0) / scale
+    # Colour from the reflectance, relief from geometry only.
     facts["dominant_colours"] = [
         {"lab": [round(float(v), 3) for v in lab], "weight": round(float(weight), 4),
          "hex": descriptors.lab_to_hex(lab), "family": descriptors.colour_family(lab)}
