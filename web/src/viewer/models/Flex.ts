@@ -1,0 +1,164 @@
+import { Vector3 } from 'three';
+
+import type { PatchSurface } from '../geometry/PatchSurface.js';
+
+export type FlexMode = 'wave' | 'sway';
+
+export interface FlexOptions {
+	/** 'wave': a travelling wave along the surface normal; 'sway': a pendulum-like swing about the top edge. Default 'wave'. */
+	mode?: FlexMode;
+	/** Wave height along the rest normal. Default 5 mm. */
+	amplitudeMm?: number;
+	/** Wave length, measured along `direction`. Default 160 mm. */
+	wavelengthMm?: number;
+	/** Wave: propagation direction (normalised copy). Default +x. */
+	direction?: Vector3;
+	/** Seconds per wave period or sway cycle. Default 3. */
+	periodSeconds?: number;
+	/** Sway: swing angle at the bottom edge, radians (the top edge does not move). Default 0.1. */
+	swayAngle?: number;
+	/** Sway: how far the bottom edge lags behind the top, radians of phase. Default 0.8. */
+	swayLag?: number;
+}
+
+/**
+ * Animates a PatchSurface's control points in place: `update(t)` writes rest pose + displacement at
+ * time t (seconds) into the surface's own `Vector3`s (no allocation), after which
+ * `PatchGeometry.update()` re-tessellates. The rest pose is recorded at construction; `reset()` puts
+ * it back. Both motions are small and nearly isometric, so the rest pose's arc-length uv stays valid.
+ *
+ * - wave: each control point moves along the rest surface normal at its Greville point by
+ *   amplitude · sin(2π (p · direction / wavelength − t / period)).
+ * - sway: each control point turns about the horizontal x axis through `pivot` (the top of the rest
+ *   pose) by swayAngle · w · sin(2π t / period − swayLag · w), w = its depth below the top over the
+ *   surface's height, so the top stays put and the bottom swings most, a little behind.
+ *
+ * Option fields are public and may be changed between frames.
+ */
+export class Flex {
+
+	readonly isFlex = true;
+
+	readonly surface: PatchSurface;
+
+	mode: FlexMode;
+	amplitudeMm: number;
+	wavelengthMm: number;
+	readonly direction = new Vector3();
+	periodSeconds: number;
+	swayAngle: number;
+	swayLag: number;
+
+	/** Sway axis: parallel to x through this point (top of the rest pose, middle of its depth). */
+	readonly pivot = new Vector3();
+
+	private readonly _rest: Float64Array;
+	private readonly _restNormal: Float64Array;
+	private readonly _height: number;
+
+	constructor( surface: PatchSurface, options: FlexOptions = {} ) {
+
+		const {
+			mode = 'wave',
+			amplitudeMm = 5,
+			wavelengthMm = 160,
+			direction = new Vector3( 1, 0, 0 ),
+			periodSeconds = 3,
+			swayAngle = 0.1,
+			swayLag = 0.8,
+		} = options;
+
+		this.surface = surface;
+		this.mode = mode;
+		this.amplitudeMm = amplitudeMm;
+		this.wavelengthMm = wavelengthMm;
+		this.direction.copy( direction ).normalize();
+		this.periodSeconds = periodSeconds;
+		this.swayAngle = swayAngle;
+		this.swayLag = swayLag;
+
+		const points = surface.controlPoints;
+		const params = surface.controlPointParameters;
+		this._rest = new Float64Array( 3 * points.length );
+		this._restNormal = new Float64Array( 3 * points.length );
+
+		const n = new Vector3();
+		let minY = Infinity, maxY = - Infinity, minZ = Infinity, maxZ = - Infinity;
+
+		for ( let k = 0; k < points.length; k ++ ) {
+
+			const p = points[ k ];
+			this._rest[ 3 * k ] = p.x; this._rest[ 3 * k + 1 ] = p.y; this._rest[ 3 * k + 2 ] = p.z;
+			surface.normalAt( params[ 2 * k ], params[ 2 * k + 1 ], n );
+			this._restNormal[ 3 * k ] = n.x; this._restNormal[ 3 * k + 1 ] = n.y; this._restNormal[ 3 * k + 2 ] = n.z;
+			minY = Math.min( minY, p.y ); maxY = Math.max( maxY, p.y );
+			minZ = Math.min( minZ, p.z ); maxZ = Math.max( maxZ, p.z );
+
+		}
+
+		this._height = Math.max( maxY - minY, 1e-9 );
+		this.pivot.set( 0, maxY, 0.5 * ( minZ + maxZ ) );
+
+	}
+
+	/** Moves the control points to their pose at `timeSeconds`. */
+	update( timeSeconds: number ): this {
+
+		const points = this.surface.controlPoints;
+		const rest = this._rest;
+		const phase = ( 2 * Math.PI * timeSeconds ) / this.periodSeconds;
+
+		if ( this.mode === 'wave' ) {
+
+			const nr = this._restNormal;
+			const d = this.direction;
+			const k = ( 2 * Math.PI ) / this.wavelengthMm;
+			const a = this.amplitudeMm;
+
+			for ( let i = 0; i < points.length; i ++ ) {
+
+				const x = rest[ 3 * i ], y = rest[ 3 * i + 1 ], z = rest[ 3 * i + 2 ];
+				const h = a * Math.sin( k * ( x * d.x + y * d.y + z * d.z ) - phase );
+				points[ i ].set( x + h * nr[ 3 * i ], y + h * nr[ 3 * i + 1 ], z + h * nr[ 3 * i + 2 ] );
+
+			}
+
+		} else {
+
+			const py = this.pivot.y, pz = this.pivot.z;
+
+			for ( let i = 0; i < points.length; i ++ ) {
+
+				const x = rest[ 3 * i ], y = rest[ 3 * i + 1 ], z = rest[ 3 * i + 2 ];
+				const w = ( py - y ) / this._height;
+				const angle = this.swayAngle * w * Math.sin( phase - this.swayLag * w );
+				const c = Math.cos( angle ), s = Math.sin( angle );
+				const dy = y - py, dz = z - pz;
+				points[ i ].set( x, py + c * dy - s * dz, pz + s * dy + c * dz );
+
+			}
+
+		}
+
+		return this;
+
+	}
+
+	/** Puts the control points back to the rest pose. */
+	reset(): this {
+
+		const points = this.surface.controlPoints;
+		const rest = this._rest;
+		for ( let i = 0; i < points.length; i ++ ) points[ i ].set( rest[ 3 * i ], rest[ 3 * i + 1 ], rest[ 3 * i + 2 ] );
+		return this;
+
+	}
+
+	/** Restores the rest pose (so a surface is not left mid-motion); the Flex holds nothing else. */
+	dispose(): void {
+
+		this.reset();
+
+	}
+
+}
