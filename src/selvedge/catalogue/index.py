@@ -17,13 +17,40 @@ import numpy as np
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from selvedge.catalogue.models import CatalogueState, Sample, SampleFibre, SampleTag
+from selvedge.catalogue.models import CatalogueState, Sample, SampleFibre, SampleFile, SampleTag
 
 #: Single-valued facets and their columns.
 SINGLE = {"construction": Sample.construction, "structure": Sample.structure, "colour_family": Sample.colour_family,
           "supplier": Sample.supplier, "source": Sample.source}
 #: Multi-valued facets: (table, value column).
 MULTI = {"fibre": (SampleFibre, SampleFibre.fibre), "tag": (SampleTag, SampleTag.tag)}
+
+
+@dataclass(frozen=True)
+class FibreShare:
+    fibre: str
+    percent: float
+
+
+@dataclass(frozen=True)
+class SampleCard:
+    """What a result list shows of a sample, held in the index so a page needs no query."""
+
+    id: str
+    name: str
+    construction: str | None
+    structure: str | None
+    fibres: tuple[FibreShare, ...]
+    colour_family: str | None
+    dominant_colours: list
+    weight_gsm: float | None
+    thumbnail_digest: str | None
+    thumbnail_extension: str | None
+
+    @property
+    def colour_hex(self) -> str | None:
+        colours = self.dominant_colours or []
+        return colours[0].get("hex") if colours and isinstance(colours[0], dict) else None
 
 
 @dataclass
@@ -57,6 +84,7 @@ class CatalogueIndex:
     lab: np.ndarray  # (N, 3), NaN where unknown
     descriptors: np.ndarray  # (N, D) float32, zero rows where unknown
     has_descriptor: np.ndarray
+    cards: list[SampleCard]
 
     @property
     def size(self) -> int:
@@ -106,7 +134,8 @@ def change_key(session: Session) -> tuple:
 def build_index(session: Session, key: tuple) -> CatalogueIndex:
     rows = session.execute(
         select(Sample.id, Sample.name, Sample.weight_gsm, Sample.width_cm, Sample.created_at, Sample.colour_l,
-               Sample.colour_a, Sample.colour_b, Sample.surface_descriptor, *SINGLE.values())
+               Sample.colour_a, Sample.colour_b, Sample.surface_descriptor, *SINGLE.values(),
+               Sample.dominant_colours)
     ).all()
     ids = [r[0] for r in rows]
     position = {sample_id: k for k, sample_id in enumerate(ids)}
@@ -131,6 +160,28 @@ def build_index(session: Session, key: tuple) -> CatalogueIndex:
             descriptors[k] = np.frombuffer(r[8], np.float32)
             has[k] = True
     created = np.array([r[4].timestamp() if r[4] is not None else 0.0 for r in rows])
+    fibres: dict[str, list[FibreShare]] = {}
+    for sample_id, fibre, percent in session.execute(
+        select(SampleFibre.sample_id, SampleFibre.fibre, SampleFibre.percent).order_by(
+            SampleFibre.sample_id, SampleFibre.position)
+    ).all():
+        fibres.setdefault(sample_id, []).append(FibreShare(fibre, percent))
+    thumbnails = {
+        sample_id: (digest, extension)
+        for sample_id, digest, extension in session.execute(
+            select(SampleFile.sample_id, SampleFile.digest, SampleFile.extension).where(SampleFile.role == "thumbnail")
+        ).all()
+    }
+    construction_at, structure_at, family_at = 9, 10, 11
+    cards = [
+        SampleCard(
+            id=r[0], name=r[1], construction=r[construction_at], structure=r[structure_at],
+            fibres=tuple(fibres.get(r[0], ())), colour_family=r[family_at], dominant_colours=r[14] or [],
+            weight_gsm=r[2], thumbnail_digest=thumbnails.get(r[0], (None, None))[0],
+            thumbnail_extension=thumbnails.get(r[0], (None, None))[1],
+        )
+        for r in rows
+    ]
     return CatalogueIndex(
         key=key,
         ids=ids,
@@ -144,6 +195,7 @@ def build_index(session: Session, key: tuple) -> CatalogueIndex:
         lab=np.array([[r[5], r[6], r[7]] if r[5] is not None else [np.nan] * 3 for r in rows], float).reshape(-1, 3),
         descriptors=descriptors,
         has_descriptor=has,
+        cards=cards,
     )
 
 

@@ -19,7 +19,7 @@ from sqlalchemy import select, text
 from sqlalchemy.orm import Session, selectinload
 
 from selvedge.catalogue import descriptors, fts
-from selvedge.catalogue.index import CatalogueIndex, current_index
+from selvedge.catalogue.index import CatalogueIndex, SampleCard, current_index
 from selvedge.catalogue.models import Sample, SampleFile
 from selvedge.catalogue.vocabulary import canonical
 from selvedge.errors import InputError
@@ -56,7 +56,7 @@ class SearchQuery:
 
 @dataclass
 class SearchResult:
-    items: list[Sample]
+    items: list[SampleCard]  # what a result list shows; get_sample() reads a whole sample
     total: int
     facets: dict[str, list[tuple[str, int]]]
     distances: dict[str, float]
@@ -257,20 +257,12 @@ def search(session: Session, query: SearchQuery) -> SearchResult:
     matching = _combine(index, masks)
     order = _order(index, query, matching, ranks)
     start = (query.page - 1) * query.per_page
-    ids = [index.ids[k] for k in order[start : start + query.per_page]]
-    # Result pages carry only the files a summary shows, not every level and photograph.
-    rows = session.scalars(
-        select(Sample).where(Sample.id.in_(ids)).options(
-            selectinload(Sample.fibres), selectinload(Sample.tags),
-            selectinload(Sample.files.and_(SampleFile.role.in_(SUMMARY_ROLES))))
-    ).all() if ids else []
-    by_id = {s.id: s for s in rows}
-    items = [by_id[i] for i in ids if i in by_id]
+    items = [index.cards[k] for k in order[start : start + query.per_page]]
     distances = {}
     if query.colour_lab is not None:
         target = np.array(query.colour_lab)
-        for sample in items:
-            distances[sample.id] = nearest_colour_distance(target, sample.dominant_colours)
+        for card in items:
+            distances[card.id] = nearest_colour_distance(target, card.dominant_colours)
     facets: dict[str, list[tuple[str, int]]] = {}
     if query.facets:
         for name in (*index.single, *index.multi):
@@ -288,7 +280,7 @@ def nearest_colour_distance(lab: np.ndarray, dominant: list[dict]) -> float:
     return float(np.min(descriptors.delta_e(np.asarray(colours, float), np.asarray(lab, float)[None])))
 
 
-def similar(session: Session, *, sample_id: str, by: str = "surface", limit: int = 12) -> list[tuple[Sample, float]]:
+def similar(session: Session, *, sample_id: str, by: str = "surface", limit: int = 12) -> list[tuple[SampleCard, float]]:
     """Samples most alike ``sample_id`` by relief (``surface``) or colour (``color``), best first.
 
     Scores: cosine similarity of surface descriptors (1 = identical relief);
@@ -317,9 +309,5 @@ def similar(session: Session, *, sample_id: str, by: str = "surface", limit: int
             ((rid, descriptors.colour_distance(sample.dominant_colours, colours)) for rid, colours in rows),
             key=lambda item: item[1],
         )
-    top = ranked[:limit]
-    loaded = {s.id: s for s in session.scalars(
-        select(Sample).where(Sample.id.in_([i for i, _ in top])).options(
-            selectinload(Sample.fibres), selectinload(Sample.tags), selectinload(Sample.files))
-    ).all()}
-    return [(loaded[i], score) for i, score in top if i in loaded]
+    index = current_index(session)
+    return [(index.cards[index.position[i]], score) for i, score in ranked[:limit] if i in index.position]

@@ -8,6 +8,7 @@ from urllib.parse import urlencode
 
 from fastapi import Request
 
+from selvedge.catalogue.index import SampleCard
 from selvedge.catalogue.models import Sample, SampleFile
 from selvedge.server import schemas
 
@@ -30,18 +31,6 @@ def sample_url(base: str, sample_id: str) -> str:
 
 def _fibres(sample: Sample) -> list[schemas.FibrePart]:
     return [schemas.FibrePart(fibre=f.fibre, percent=f.percent) for f in sample.fibres]
-
-
-def _thumbnail(base: str, sample: Sample) -> str | None:
-    for item in sample.files:
-        if item.role == "thumbnail":
-            return file_url(base, item)
-    return None
-
-
-def _dominant_hex(sample: Sample) -> str | None:
-    colours = sample.dominant_colours or []
-    return colours[0].get("hex") if colours and isinstance(colours[0], dict) else None
 
 
 def sample_public(request: Request, sample: Sample) -> schemas.SamplePublic:
@@ -96,24 +85,27 @@ def sample_public(request: Request, sample: Sample) -> schemas.SamplePublic:
     )
 
 
-def sample_summary(request: Request, sample: Sample, *, distance: float | None = None) -> schemas.SampleSummary:
+def sample_summary(request: Request, card: SampleCard, *, distance: float | None = None) -> schemas.SampleSummary:
     base = root(request)
+    thumbnail = (
+        f"{base}{FILES_PREFIX}/{card.thumbnail_digest}.{card.thumbnail_extension}" if card.thumbnail_digest else None
+    )
     return schemas.SampleSummary(
-        id=sample.id,
-        name=sample.name,
-        construction=sample.construction,
-        structure=sample.structure,
-        fibres=_fibres(sample),
-        colour=schemas.SummaryColour(family=sample.colour_family, hex=_dominant_hex(sample)),
-        weight_gsm=sample.weight_gsm,
-        thumbnail=_thumbnail(base, sample),
+        id=card.id,
+        name=card.name,
+        construction=card.construction,
+        structure=card.structure,
+        fibres=[schemas.FibrePart(fibre=f.fibre, percent=f.percent) for f in card.fibres],
+        colour=schemas.SummaryColour(family=card.colour_family, hex=card.colour_hex),
+        weight_gsm=card.weight_gsm,
+        thumbnail=thumbnail,
         colour_distance=None if distance is None or not math.isfinite(distance) else round(distance, 3),
-        links=schemas.SummaryLinks(self=sample_url(base, sample.id)),
+        links=schemas.SummaryLinks(self=sample_url(base, card.id)),
     )
 
 
-def similar_sample(request: Request, sample: Sample, score: float) -> schemas.SimilarSample:
-    summary = sample_summary(request, sample)
+def similar_sample(request: Request, card: SampleCard, score: float) -> schemas.SimilarSample:
+    summary = sample_summary(request, card)
     return schemas.SimilarSample(**summary.model_dump(), score=round(float(score), 6))
 
 
