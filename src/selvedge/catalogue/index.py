@@ -11,7 +11,7 @@ which one cheap query detects (the write generation every write bumps).
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from sqlalchemy import select
@@ -22,6 +22,8 @@ from selvedge.catalogue.models import CatalogueState, Sample, SampleFibre, Sampl
 #: Single-valued facets and their columns.
 SINGLE = {"construction": Sample.construction, "structure": Sample.structure, "colour_family": Sample.colour_family,
           "supplier": Sample.supplier, "source": Sample.source}
+#: Full-text results remembered per catalogue generation (typing a query repeats its prefixes).
+TEXT_CACHE_SIZE = 256
 #: Multi-valued facets: (table, value column).
 MULTI = {"fibre": (SampleFibre, SampleFibre.fibre), "tag": (SampleTag, SampleTag.tag)}
 
@@ -60,6 +62,9 @@ class Codes:
     values: list[str]
     codes: np.ndarray  # (N,) for single-valued facets
 
+    def __post_init__(self) -> None:
+        self.lookup = {v: k for k, v in enumerate(self.values)}
+
 
 @dataclass
 class Pairs:
@@ -68,6 +73,9 @@ class Pairs:
     values: list[str]
     positions: np.ndarray
     codes: np.ndarray
+
+    def __post_init__(self) -> None:
+        self.lookup = {v: k for k, v in enumerate(self.values)}
 
 
 @dataclass
@@ -85,25 +93,36 @@ class CatalogueIndex:
     descriptors: np.ndarray  # (N, D) float32, zero rows where unknown
     has_descriptor: np.ndarray
     cards: list[SampleCard]
+    text_cache: dict[str, dict[str, float]] = field(default_factory=dict)
 
     @property
     def size(self) -> int:
         return len(self.ids)
 
     def codes_for(self, facet: str, values: tuple[str, ...]) -> np.ndarray:
-        table = self.single[facet].values if facet in self.single else self.multi[facet].values
-        lookup = {v: k for k, v in enumerate(table)}
-        return np.array([lookup[v] for v in values if v in lookup], dtype=np.int32)
+        entry = self.single[facet] if facet in self.single else self.multi[facet]
+        return np.array([entry.lookup[v] for v in values if v in entry.lookup], dtype=np.int64)
 
     def mask_for(self, facet: str, values: tuple[str, ...]) -> np.ndarray:
         """Samples having any of ``values`` for ``facet``."""
-        wanted = self.codes_for(facet, values)
+        entry = self.single[facet] if facet in self.single else self.multi[facet]
+        chosen = np.zeros(len(entry.values) + 1, bool)  # the extra last slot is code -1, "none"
+        chosen[self.codes_for(facet, values)] = True
         if facet in self.single:
-            return np.isin(self.single[facet].codes, wanted)
-        pairs = self.multi[facet]
+            return chosen[entry.codes]
         mask = np.zeros(self.size, bool)
-        mask[pairs.positions[np.isin(pairs.codes, wanted)]] = True
+        mask[entry.positions[chosen[entry.codes]]] = True
         return mask
+
+    def text_ranks(self, query: str, compute) -> dict[str, float]:
+        """Full-text ranks for ``query``, remembered for this generation of the catalogue."""
+        cached = self.text_cache.get(query)
+        if cached is None:
+            cached = compute()
+            if len(self.text_cache) >= TEXT_CACHE_SIZE:
+                self.text_cache.pop(next(iter(self.text_cache)))
+            self.text_cache[query] = cached
+        return cached
 
     def counts(self, facet: str, mask: np.ndarray) -> list[tuple[str, int]]:
         """(value, samples) for the samples in ``mask``, most first."""

@@ -166,15 +166,19 @@ def parse_query(params: Mapping[str, Iterable[str]] | Iterable[tuple[str, str]])
     )
 
 
-def _text_ranks(session: Session, query: SearchQuery) -> dict[str, float] | None:
+def _text_ranks(session: Session, index: CatalogueIndex, query: SearchQuery) -> dict[str, float] | None:
     """Full-text matches (sample id → rank, lower is better), or None without a query."""
     if not query.q:
         return None
-    matched = fts.match(session, query.q)
-    if matched is None:
-        return {}
-    sql, params = matched
-    return {sample_id: float(rank) for sample_id, rank in session.execute(text(sql), params).all()}
+
+    def compute() -> dict[str, float]:
+        matched = fts.match(session, query.q)
+        if matched is None:
+            return {}
+        sql, params = matched
+        return {sample_id: float(rank) for sample_id, rank in session.execute(text(sql), params).all()}
+
+    return index.text_ranks(" ".join(fts.words(query.q)), compute)
 
 
 def _masks(index: CatalogueIndex, query: SearchQuery, ranks: dict[str, float] | None) -> dict[str, np.ndarray]:
@@ -252,17 +256,26 @@ def _order(index: CatalogueIndex, query: SearchQuery, mask: np.ndarray, ranks: d
 def search(session: Session, query: SearchQuery) -> SearchResult:
     """Run a search: one page of samples, the total, facet counts and colour distances."""
     index = current_index(session)
-    ranks = _text_ranks(session, query)
+    ranks = _text_ranks(session, index, query)
     masks = _masks(index, query, ranks)
     matching = _combine(index, masks)
     order = _order(index, query, matching, ranks)
     start = (query.page - 1) * query.per_page
     items = [index.cards[k] for k in order[start : start + query.per_page]]
     distances = {}
-    if query.colour_lab is not None:
-        target = np.array(query.colour_lab)
-        for card in items:
-            distances[card.id] = nearest_colour_distance(target, card.dominant_colours)
+    if query.colour_lab is not None and items:
+        # One CIEDE2000 evaluation for the whole page: every item's main colours against the target.
+        owners, colours = [], []
+        for k, card in enumerate(items):
+            palette = [d["lab"] for d in card.dominant_colours if d.get("weight", 0) >= 0.1] or [
+                d["lab"] for d in card.dominant_colours]
+            owners += [k] * len(palette)
+            colours += palette
+        best = np.full(len(items), np.inf)
+        if colours:
+            d = descriptors.delta_e(np.asarray(colours, float), np.asarray(query.colour_lab, float)[None])
+            np.minimum.at(best, np.asarray(owners), d)
+        distances = {card.id: float(best[k]) for k, card in enumerate(items)}
     facets: dict[str, list[tuple[str, int]]] = {}
     if query.facets:
         for name in (*index.single, *index.multi):
@@ -270,14 +283,6 @@ def search(session: Session, query: SearchQuery) -> SearchResult:
         facets["weight"] = _weight_counts(index, _combine(index, masks, skip="weight"))
     return SearchResult(items=items, total=int(np.count_nonzero(matching)), facets=facets, distances=distances,
                         query=query)
-
-
-def nearest_colour_distance(lab: np.ndarray, dominant: list[dict]) -> float:
-    """CIEDE2000 from ``lab`` to the nearest of a sample's dominant colours (weight ≥ 10 %)."""
-    colours = [d["lab"] for d in dominant if d.get("weight", 0) >= 0.1] or [d["lab"] for d in dominant]
-    if not colours:
-        return float("inf")
-    return float(np.min(descriptors.delta_e(np.asarray(colours, float), np.asarray(lab, float)[None])))
 
 
 def similar(session: Session, *, sample_id: str, by: str = "surface", limit: int = 12) -> list[tuple[SampleCard, float]]:
