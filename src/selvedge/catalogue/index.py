@@ -10,6 +10,7 @@ which one cheap query detects (the write generation every write bumps).
 
 from __future__ import annotations
 
+import gc
 import threading
 from dataclasses import dataclass, field
 
@@ -233,6 +234,10 @@ class IndexCache:
         with self._lock:
             if self._index is None or self._index.key != key:
                 self._index = build_index(session, key)
+                # The index is long-lived and acyclic: keep the collector from rescanning it
+                # (a full collection over it stalls every request in flight for ~0.1 s).
+                gc.collect()
+                gc.freeze()
             return self._index
 
 

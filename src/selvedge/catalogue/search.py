@@ -285,34 +285,44 @@ def search(session: Session, query: SearchQuery) -> SearchResult:
                         query=query)
 
 
-def similar(session: Session, *, sample_id: str, by: str = "surface", limit: int = 12) -> list[tuple[SampleCard, float]]:
+#: Colour similarity scores the nearest this many samples (by main colour) with the full palette distance.
+COLOUR_CANDIDATES = 200
+
+
+def similar(
+    session: Session, *, sample_id: str, by: str = "surface", limit: int = 12
+) -> list[tuple[SampleCard, float]] | None:
     """Samples most alike ``sample_id`` by relief (``surface``) or colour (``color``), best first.
 
     Scores: cosine similarity of surface descriptors (1 = identical relief);
-    for colour, the CIEDE2000 distance between dominant colours (0 = same).
+    for colour, the palette distance of :func:`descriptors.colour_distance`
+    (CIEDE2000, 0 = same), computed for the :data:`COLOUR_CANDIDATES` samples
+    whose main colour is nearest.  None when there is no such sample.
     """
     if by not in ("surface", "color", "colour"):
         raise InputError(f"by must be surface or color, got {by!r}")
     if not 1 <= limit <= MAX_PER_PAGE:
         raise InputError(f"limit must be from 1 to {MAX_PER_PAGE}, got {limit}")
-    sample = session.get(Sample, sample_id)
-    if sample is None:
-        return []
+    index = current_index(session)
+    position = index.position.get(sample_id)
+    if position is None:
+        return None
     if by == "surface":
-        index = current_index(session)
-        position = index.position.get(sample_id)
-        if position is None or not index.has_descriptor[position]:
+        if not index.has_descriptor[position]:
             return []
         scores = descriptors.surface_similarity(index.descriptors, index.descriptors[position])
         scores = np.where(index.has_descriptor, scores, -np.inf)
         scores[position] = -np.inf
         best = np.argsort(-scores, kind="stable")[:limit]
-        ranked = [(index.ids[k], float(scores[k])) for k in best if np.isfinite(scores[k])]
-    else:
-        rows = session.execute(select(Sample.id, Sample.dominant_colours).where(Sample.id != sample_id)).all()
-        ranked = sorted(
-            ((rid, descriptors.colour_distance(sample.dominant_colours, colours)) for rid, colours in rows),
-            key=lambda item: item[1],
-        )
-    index = current_index(session)
-    return [(index.cards[index.position[i]], score) for i, score in ranked[:limit] if i in index.position]
+        return [(index.cards[k], float(scores[k])) for k in best if np.isfinite(scores[k])]
+    palette = index.cards[position].dominant_colours
+    if not palette:
+        return []
+    main = np.nan_to_num(np.sum((index.lab - index.lab[position]) ** 2, axis=1), nan=np.inf)
+    main[position] = np.inf
+    candidates = [k for k in np.argsort(main, kind="stable")[:COLOUR_CANDIDATES] if np.isfinite(main[k])]
+    scored = sorted(
+        ((descriptors.colour_distance(palette, index.cards[k].dominant_colours), k) for k in candidates
+         if index.cards[k].dominant_colours),
+    )
+    return [(index.cards[k], float(score)) for score, k in scored[:limit]]

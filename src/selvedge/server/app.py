@@ -10,6 +10,7 @@ from fastapi.middleware.cors import CORSMiddleware
 from fastapi.responses import HTMLResponse
 
 import selvedge
+from selvedge.catalogue.index import current_index
 from selvedge.catalogue.store import open_catalogue
 from selvedge.errors import InputError
 from selvedge.server import errors
@@ -86,6 +87,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         catalogue = open_catalogue(settings.catalogue, url=settings.database_url)
         app.state.catalogue = catalogue
+        with catalogue.session() as session:
+            current_index(session)  # build the search index now, not on the first visitor's request
         try:
             yield
         finally:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import AsyncIterator
 from typing import Annotated
 
 from fastapi import Depends, Request
@@ -15,11 +15,11 @@ from selvedge.server.errors import ApiError
 from selvedge.server.settings import Settings
 
 
-def get_settings(request: Request) -> Settings:
+async def get_settings(request: Request) -> Settings:
     return request.app.state.settings
 
 
-def get_catalogue(request: Request) -> Catalogue:
+async def get_catalogue(request: Request) -> Catalogue:
     """The catalogue the app opened at start-up (closed at shutdown)."""
     return request.app.state.catalogue
 
@@ -28,8 +28,13 @@ SettingsDep = Annotated[Settings, Depends(get_settings)]
 CatalogueDep = Annotated[Catalogue, Depends(get_catalogue)]
 
 
-def get_session(catalogue: CatalogueDep) -> Iterator[Session]:
-    """One database session per request."""
+async def get_session(catalogue: CatalogueDep) -> AsyncIterator[Session]:
+    """One database session per request.
+
+    The dependencies are ``async`` so reads run on the event loop without a
+    thread hop: a search takes a few milliseconds, less than the hand-off to a
+    worker thread and the GIL contention it brings under load.
+    """
     with catalogue.session() as session:
         yield session
 

@@ -46,7 +46,7 @@ def _matches(if_none_match: str | None, etag: str) -> bool:
         **error_responses(404, 422),
     },
 )
-def get_file(
+async def get_file(
     request: Request,
     session: SessionDep,
     catalogue: CatalogueDep,

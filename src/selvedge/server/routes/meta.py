@@ -22,7 +22,7 @@ router = APIRouter(prefix="/api", tags=["meta"])
     description="The server is up and its catalogue database answers; with the version and the sample count.",
     responses=error_responses(500),
 )
-def health(session: SessionDep) -> schemas.HealthResponse:
+async def health(session: SessionDep) -> schemas.HealthResponse:
     return schemas.HealthResponse(
         data=schemas.Health(status="ok", version=selvedge.__version__, samples=sample_access.count_samples(session)),
         meta=schemas.EmptyMeta(),
@@ -36,7 +36,7 @@ def health(session: SessionDep) -> schemas.HealthResponse:
     description="The U3M vocabularies (constructions, structures, fibres), colour families, and the parameters, "
                 "facets and sorts GET /api/samples takes: what a front end needs to build its forms and filters.",
 )
-def get_vocabulary() -> schemas.VocabularyResponse:
+async def get_vocabulary() -> schemas.VocabularyResponse:
     return schemas.VocabularyResponse(
         data=schemas.Vocabulary(
             constructions=list(vocabulary.CONSTRUCTIONS),

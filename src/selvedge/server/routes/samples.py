@@ -52,7 +52,7 @@ def _not_found(sample_id: str) -> ApiError:
     ),
     responses=error_responses(400, 422),
 )
-def list_samples(
+async def list_samples(
     request: Request,
     session: SessionDep,
     q: Annotated[str | None, Query(description="Words to find in names, descriptions, fibres, tags, supplier… "
@@ -116,7 +116,7 @@ def list_samples(
                 "files (content-addressed URLs under /files, cacheable forever).",
     responses=error_responses(404, 422),
 )
-def get_sample(request: Request, session: SessionDep, sample_id: SampleId) -> schemas.SampleResponse:
+async def get_sample(request: Request, session: SessionDep, sample_id: SampleId) -> schemas.SampleResponse:
     sample = sample_access.get_sample(session, sample_id=sample_id)
     if sample is None:
         raise _not_found(sample_id)
@@ -131,16 +131,16 @@ def get_sample(request: Request, session: SessionDep, sample_id: SampleId) -> sc
                 "descriptors, 1 = alike) or by colour (`color`: CIEDE2000 between dominant colours, 0 = same).",
     responses=error_responses(400, 404, 422),
 )
-def similar_samples(
+async def similar_samples(
     request: Request,
     session: SessionDep,
     sample_id: SampleId,
     by: Annotated[Literal["surface", "color", "colour"], Query(description="surface (relief) or color (colour).")] = "surface",
     limit: Annotated[int, Query(ge=1, le=catalogue_search.MAX_PER_PAGE, description="How many (1 to 100).")] = 12,
 ) -> schemas.SimilarList:
-    if sample_access.get_sample(session, sample_id=sample_id) is None:
-        raise _not_found(sample_id)
     ranked = catalogue_search.similar(session, sample_id=sample_id, by=by, limit=limit)
+    if ranked is None:
+        raise _not_found(sample_id)
     return schemas.SimilarList(
         data=[present.similar_sample(request, sample, score) for sample, score in ranked],
         meta=schemas.SimilarMeta(sample_id=sample_id, by=by, limit=limit, count=len(ranked)),
