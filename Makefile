@@ -23,8 +23,10 @@ demo: install
 test: install
 	$(PY) -m pytest -n 2 -q
 
+# Benchmarks (not part of `make test`): the capture engine, then the catalogue service.
+# Each exits non-zero when it misses a target; both always run, and the target fails if either did.
 bench: install
-	$(PY) bench/run.py
+	@status=0; $(PY) bench/run.py || status=1; $(PY) bench/catalogue/run.py || status=1; exit $$status
 
 # Regenerate requirements.lock on Python 3.11 (needs uv in the venv: pip install uv).
 lock:
