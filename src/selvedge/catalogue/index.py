@@ -179,6 +179,8 @@ def build_index(session: Session, key: tuple) -> CatalogueIndex:
         if r[8] is not None and len(r[8]) == width * 4:
             descriptors[k] = np.frombuffer(r[8], np.float32)
             has[k] = True
+    lengths = np.linalg.norm(descriptors, axis=1, keepdims=True)
+    descriptors /= np.where(lengths > 0, lengths, 1.0)
     created = np.array([r[4].timestamp() if r[4] is not None else 0.0 for r in rows])
     fibres: dict[str, list[FibreShare]] = {}
     for sample_id, fibre, percent in session.execute(

@@ -310,10 +310,15 @@ def similar(
     if by == "surface":
         if not index.has_descriptor[position]:
             return []
-        scores = descriptors.surface_similarity(index.descriptors, index.descriptors[position])
-        scores = np.where(index.has_descriptor, scores, -np.inf)
+        # Rows are unit vectors (normalised when the index is built): cosine = dot product.
+        scores = index.descriptors @ index.descriptors[position]
+        scores[~index.has_descriptor] = -np.inf
         scores[position] = -np.inf
-        best = np.argsort(-scores, kind="stable")[:limit]
+        count = min(limit, max(len(scores) - 1, 0))
+        if count == 0:
+            return []
+        top = np.argpartition(-scores, count - 1)[:count]
+        best = top[np.lexsort((top, -scores[top]))]
         return [(index.cards[k], float(scores[k])) for k in best if np.isfinite(scores[k])]
     palette = index.cards[position].dominant_colours
     if not palette:
