@@ -190,21 +190,13 @@ def _masks(index: CatalogueIndex, query: SearchQuery, ranks: dict[str, float] | 
         text_mask = np.zeros(index.size, bool)
         text_mask[[index.position[i] for i in ranks if i in index.position]] = True
         masks["q"] = text_mask
-    with np.errstate(invalid="ignore"):
-        weight = np.ones(index.size, bool)
-        if "weight_min" in query.ranges:
-            weight &= index.weight >= query.ranges["weight_min"]
-        if "weight_max" in query.ranges:
-            weight &= index.weight <= query.ranges["weight_max"]
-        if len(weight) and not weight.all():
-            masks["weight"] = weight
-        width = np.ones(index.size, bool)
-        if "width_min" in query.ranges:
-            width &= index.width >= query.ranges["width_min"]
-        if "width_max" in query.ranges:
-            width &= index.width <= query.ranges["width_max"]
-        if len(width) and not width.all():
-            masks["width"] = width
+    for name, values in (("weight", index.weight), ("width", index.width)):
+        low, high = query.ranges.get(f"{name}_min"), query.ranges.get(f"{name}_max")
+        if low is None and high is None:
+            continue
+        with np.errstate(invalid="ignore"):  # unknown (NaN) values fall outside every range
+            inside = (values >= (low if low is not None else -np.inf)) & (values <= (high if high is not None else np.inf))
+        masks[name] = inside
     return masks
 
 
