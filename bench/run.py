@@ -33,7 +33,6 @@ import hashlib
 import inspect
 import json
 import os
-import platform
 import resource
 import shutil
 import statistics
@@ -47,6 +46,8 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+
+from machine import busy_seconds, host_info, source_hash
 
 BENCH = Path(__file__).resolve().parent
 REPO = BENCH.parent
@@ -349,27 +350,17 @@ def _cpu(who: int) -> tuple[float, float]:
     return usage.ru_utime, usage.ru_stime
 
 
-def _busy_seconds() -> float:
-    """CPU seconds all processes have used since boot, from /proc/stat (0 if unreadable)."""
-    try:
-        fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
-    except (OSError, ValueError):
-        return 0.0
-    user, nice, system, idle, iowait, irq, softirq, steal = (fields + [0] * 8)[:8]
-    return (user + nice + system + irq + softirq + steal) / os.sysconf("SC_CLK_TCK")
-
-
 class LoadWindow:
     """How much CPU other processes took while we measured (they disturb the figures)."""
 
     def __init__(self) -> None:
         self.start = time.perf_counter()
-        self.busy = _busy_seconds()
+        self.busy = busy_seconds()
         self.own = sum(_cpu(resource.RUSAGE_SELF)) + sum(_cpu(resource.RUSAGE_CHILDREN))
 
     def stop(self) -> dict:
         wall = time.perf_counter() - self.start
-        busy = _busy_seconds() - self.busy
+        busy = busy_seconds() - self.busy
         own = sum(_cpu(resource.RUSAGE_SELF)) + sum(_cpu(resource.RUSAGE_CHILDREN)) - self.own
         cores = os.cpu_count() or 1
         other = max(0.0, busy - own)
@@ -464,40 +455,14 @@ def load_maps(folder: Path, size: tuple[int, int]) -> dict[str, np.ndarray]:
 # --------------------------------------------------------------------------
 
 
-def source_hash() -> str:
-    """SHA-1 of the package's Python sources (others edit them while we measure)."""
-    digest = hashlib.sha1()
-    for path in sorted((REPO / "src" / "selvedge").rglob("*.py")):
-        digest.update(str(path.relative_to(REPO)).encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()[:12]
-
-
 def machine_info() -> dict:
-    info: dict = {"platform": platform.platform(), "python": platform.python_version(), "numpy": np.__version__,
-                  "opencv": cv2.__version__, "cv2_threads": cv2.getNumThreads()}
+    info = host_info()
+    info.update(numpy=np.__version__, opencv=cv2.__version__, cv2_threads=cv2.getNumThreads())
     try:
         import scipy
 
         info["scipy"] = scipy.__version__
     except ImportError:
-        pass
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    info["cpu"] = cpu
-    info["cores"] = os.cpu_count()
-    info["cores_usable"] = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    try:
-        for line in Path("/proc/meminfo").read_text().splitlines():
-            if line.startswith("MemTotal:"):
-                info["ram_bytes"] = int(line.split()[1]) * 1024
-    except OSError:
         pass
     try:
         from threadpoolctl import threadpool_info
@@ -519,13 +484,6 @@ def machine_info() -> dict:
         info["blas_source"] = "numpy.show_config (threadpoolctl not installed)"
     info["thread_env"] = {k: os.environ[k] for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
                                                      "PYTHONDONTWRITEBYTECODE") if k in os.environ}
-    try:
-        head = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
-        dirty = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--", "src"],
-                               capture_output=True, text=True)
-        info["git"] = head.stdout.strip() + (" + uncommitted changes in src/" if dirty.stdout.strip() else "")
-    except OSError:
-        pass
     return info
 
 

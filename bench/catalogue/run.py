@@ -31,10 +31,8 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import hashlib
 import json
 import os
-import platform
 import signal
 import socket
 import sqlite3
@@ -50,8 +48,10 @@ HERE = Path(__file__).resolve().parent
 BENCH = HERE.parent
 REPO = BENCH.parent
 sys.path.insert(0, str(HERE))
+sys.path.insert(1, str(HERE.parent))
 
 import ingest_bench  # noqa: E402
+from machine import busy_seconds, host_info, source_hash  # noqa: E402
 import loadgen  # noqa: E402
 import queries  # noqa: E402
 import seed  # noqa: E402
@@ -71,30 +71,9 @@ def log(message: str) -> None:
 # --------------------------------------------------------------------------- machine
 
 
-def source_hash() -> str:
-    digest = hashlib.sha1()
-    for path in sorted((REPO / "src" / "selvedge").rglob("*.py")):
-        digest.update(str(path.relative_to(REPO)).encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()[:12]
-
-
 def machine_info() -> dict:
-    info: dict = {"platform": platform.platform(), "python": platform.python_version(),
-                  "sqlite": sqlite3.sqlite_version, "cores": os.cpu_count(),
-                  "cores_usable": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()}
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-        for line in Path("/proc/meminfo").read_text().splitlines():
-            if line.startswith("MemTotal:"):
-                info["ram_bytes"] = int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    info["cpu"] = cpu
+    info = host_info()
+    info["sqlite"] = sqlite3.sqlite_version
     versions = {}
     for name in ("numpy", "sqlalchemy", "alembic", "fastapi", "starlette", "uvicorn", "pydantic", "anyio", "h11",
                  "httptools", "uvloop", "orjson", "httpx", "opencv-python-headless", "opencv-python", "scipy"):
@@ -103,13 +82,6 @@ def machine_info() -> dict:
         except metadata.PackageNotFoundError:
             continue
     info["versions"] = versions
-    try:
-        head = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
-        dirty = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--", "src"],
-                               capture_output=True, text=True)
-        info["git"] = head.stdout.strip() + (" + uncommitted changes in src/" if dirty.stdout.strip() else "")
-    except OSError:
-        pass
     return info
 
 
@@ -134,29 +106,19 @@ def wakeup_jitter() -> dict | None:
         return None
 
 
-def _busy_seconds() -> float:
-    """CPU seconds every process has used since boot (/proc/stat), 0 if unreadable."""
-    try:
-        fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
-    except (OSError, ValueError):
-        return 0.0
-    user, nice, system, idle, iowait, irq, softirq, steal = (fields + [0] * 8)[:8]
-    return (user + nice + system + irq + softirq + steal) / os.sysconf("SC_CLK_TCK")
-
-
 class CpuWindow:
     """CPU used by the server, by this generator and by everything else during one phase."""
 
     def __init__(self, server_pid: int) -> None:
         self.pid = server_pid
         self.wall = time.perf_counter()
-        self.busy = _busy_seconds()
+        self.busy = busy_seconds()
         self.server = loadgen.process_cpu_seconds(server_pid)
         self.own = _own_cpu()
 
     def stop(self) -> dict:
         wall = time.perf_counter() - self.wall
-        busy = _busy_seconds() - self.busy
+        busy = busy_seconds() - self.busy
         server = loadgen.process_cpu_seconds(self.pid) - self.server
         own = _own_cpu() - self.own
         cores = os.cpu_count() or 1

@@ -489,49 +489,33 @@ def _woven_fields(
 
         heights, tones, ids, colour_of = [], [], [], []
 
-        # Warp yarns (vertical): nearest three to each column.
-        tpos = v / sy - 0.5  # position along the warp in crossings
-        j0 = np.floor(tpos).astype(np.int64)
-        fj = tpos - j0
-        ease_j = 0.5 - 0.5 * np.cos(np.pi * fj)
-        jj0, jj1 = np.mod(j0, ny), np.mod(j0 + 1, ny)
-        base_i = np.floor(u / sx).astype(np.int64)
-        for off in (-1, 0, 1):
-            ci = base_i + off
-            idx = np.mod(ci, nx)  # (1, w)
-            level = warp_level[idx, jj0] + (warp_level[idx, jj1] - warp_level[idx, jj0]) * ease_j
-            over = warp_state[idx, jj0] + (warp_state[idx, jj1] - warp_state[idx, jj0]) * ease_j
-            half = 0.5 * width * sx * (1.0 + spread * over)
-            s = (u - (ci + 0.5) * sx) / half
-            body = np.clip(1.0 - s * s, 0.0, 1.0)
-            ridge = np.cos(2 * np.pi * twist_warp * v / py + 2.2 * s + warp_phase[idx])
-            z = level + b * _tube(s) + relief * body * (twist * ridge + 0.03 * streak_warp)
-            heights.append(z)
-            tones.append(warp_tone[idx] * (1.0 - edge_dark * np.clip(np.abs(s), 0, 1) ** 2) * (1.0 + 0.07 * streak_warp))
-            ids.append(np.broadcast_to(idx, z.shape))
-            colour_of.append(0)
+        def yarns(across, along, pitch_across, pitch_along, n_across, n_along, level_of, state_of, tone_of,
+                  phase_of, twists, period_along, streak, first_id, colour) -> None:
+            """The three yarns of one family nearest each pixel (tables indexed [across, along])."""
+            position = along / pitch_along - 0.5  # position along the yarn, in crossings
+            k0 = np.floor(position).astype(np.int64)
+            ease = 0.5 - 0.5 * np.cos(np.pi * (position - k0))
+            a0, a1 = np.mod(k0, n_along), np.mod(k0 + 1, n_along)
+            base = np.floor(across / pitch_across).astype(np.int64)
+            for off in (-1, 0, 1):
+                c = base + off
+                idx = np.mod(c, n_across)
+                level = level_of[idx, a0] + (level_of[idx, a1] - level_of[idx, a0]) * ease
+                over = state_of[idx, a0] + (state_of[idx, a1] - state_of[idx, a0]) * ease
+                half = 0.5 * width * pitch_across * (1.0 + spread * over)
+                s = (across - (c + 0.5) * pitch_across) / half
+                body = np.clip(1.0 - s * s, 0.0, 1.0)
+                ridge = np.cos(2 * np.pi * twists * along / period_along + 2.2 * s + phase_of[idx])
+                z = level + b * _tube(s) + relief * body * (twist * ridge + 0.03 * streak)
+                heights.append(z)
+                tones.append(tone_of[idx] * (1.0 - edge_dark * np.clip(np.abs(s), 0, 1) ** 2) * (1.0 + 0.07 * streak))
+                ids.append(np.broadcast_to(first_id + idx, z.shape))
+                colour_of.append(colour)
 
-        # Weft yarns (horizontal).
-        tpos = u / sx - 0.5
-        i0 = np.floor(tpos).astype(np.int64)
-        fi = tpos - i0
-        ease_i = 0.5 - 0.5 * np.cos(np.pi * fi)
-        ii0, ii1 = np.mod(i0, nx), np.mod(i0 + 1, nx)
-        base_j = np.floor(v / sy).astype(np.int64)
-        for off in (-1, 0, 1):
-            cj = base_j + off
-            jdx = np.mod(cj, ny)  # (h, 1)
-            level = weft_level[ii0, jdx] + (weft_level[ii1, jdx] - weft_level[ii0, jdx]) * ease_i
-            over = weft_state[ii0, jdx] + (weft_state[ii1, jdx] - weft_state[ii0, jdx]) * ease_i
-            half = 0.5 * width * sy * (1.0 + spread * over)
-            s = (v - (cj + 0.5) * sy) / half
-            body = np.clip(1.0 - s * s, 0.0, 1.0)
-            ridge = np.cos(2 * np.pi * twist_weft * u / px + 2.2 * s + weft_phase[jdx])
-            z = level + b * _tube(s) + relief * body * (twist * ridge + 0.03 * streak_weft)
-            heights.append(z)
-            tones.append(weft_tone[jdx] * (1.0 - edge_dark * np.clip(np.abs(s), 0, 1) ** 2) * (1.0 + 0.07 * streak_weft))
-            ids.append(np.broadcast_to(nx + jdx, z.shape))
-            colour_of.append(1)
+        # Warp yarns run vertically (across = x), weft yarns horizontally (across = y).
+        yarns(u, v, sx, sy, nx, ny, warp_level, warp_state, warp_tone, warp_phase, twist_warp, py, streak_warp, 0, 0)
+        yarns(v, u, sy, sx, ny, nx, weft_level.T, weft_state.T, weft_tone, weft_phase, twist_weft, px, streak_weft,
+              nx, 1)
 
         shape = np.broadcast_shapes(*(z.shape for z in heights))
         heights = [np.broadcast_to(z, shape) for z in heights]
