@@ -28,7 +28,7 @@ def test_output_contract(dome_capture, tmp_path):
     result = run_capture(folder, out, method="ls")
     expected = {
         "albedo.png", "normal.png", "height.tif", "height.png", "p.tif", "q.tif",
-        "gloss.png", "confidence.png", "capture.json", "report.html",
+        "gloss.png", "confidence.png", "robust.png", "capture.json", "report.html",
     }
     assert {p.name for p in out.iterdir()} == expected
     normal16 = read_image(out / "normal.png")

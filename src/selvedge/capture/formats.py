@@ -21,15 +21,23 @@ from typing import Any
 
 import numpy as np
 
-from selvedge.capture.lights import direction_from_tilt_slant
+from selvedge.capture.lights import NearLights, direction_from_tilt_slant
 from selvedge.errors import InputError
+from selvedge.maps.io import probe_image, read_color_space
 
 FORMAT_TOML = "capture.toml"
 FORMAT_DILIGENT = "diligent"
 FORMAT_LP = "lp"
 
-TOML_KEYS = {"version", "pixel_size_mm", "color_space", "mask", "saturation", "metadata", "image"}
-IMAGE_KEYS = {"file", "tilt", "slant", "direction", "intensity"}
+TOML_KEYS = {
+    "version", "pixel_size_mm", "color_space", "mask", "saturation", "metadata", "image",
+    "calibration", "dark", "camera_distance_mm", "flatten",
+}
+IMAGE_KEYS = {"file", "tilt", "slant", "direction", "position", "axis", "anisotropy", "intensity", "light"}
+#: How pixel values encode light: "auto" takes the files' own colour-space tags.
+COLOR_SPACES = ("auto", "linear", "srgb")
+#: Degree of the surface that ``flatten = true`` removes from the height (a bowl).
+DEFAULT_FLATTEN_DEGREE = 2
 
 
 @dataclass(frozen=True)
@@ -43,9 +51,23 @@ class CaptureSpec:
     intensities: np.ndarray | None = None  # (K, 3) per-image light colour/intensity
     mask: Path | None = None
     pixel_size_mm: float | None = None
-    color_space: str = "linear"
+    color_space: str = "auto"
     saturation: float | None = None
     metadata: dict[str, Any] = field(default_factory=dict)
+    #: Near point lights (positions in mm), when the rig's lights are close; directions are then
+    #: the directions from the frame's centre.
+    near: NearLights | None = None
+    #: The light calibration the capture references (a :class:`~selvedge.capture.calibfile.Calibration`).
+    calibration: Any = None
+    #: Light k of the calibration used for image k (0-based), when there is a calibration.
+    calibration_lights: tuple[int, ...] | None = None
+    #: A dark (ambient) frame subtracted from every image in linear light.
+    dark: Path | None = None
+    camera_distance_mm: float | None = None
+    #: Degree of the low-order surface removed from the height (0: none).
+    flatten: int = 0
+    #: What reading the folder found worth saying (e.g. a value that overrides the calibration's).
+    notes: tuple[str, ...] = ()
 
     @property
     def names(self) -> list[str]:
@@ -69,22 +91,29 @@ def detect_format(folder: Path) -> str:
     )
 
 
-def read_capture_folder(folder: Path) -> CaptureSpec:
-    """Read a capture folder in whichever layout it holds (see :func:`detect_format`)."""
+def read_capture_folder(folder: Path, *, outside_files: bool = False) -> CaptureSpec:
+    """Read a capture folder in whichever layout it holds (see :func:`detect_format`).
+
+    ``outside_files`` lets ``capture.toml``'s calibration file lie outside the
+    folder (a rig's one calibration shared by its captures); folders that
+    arrive from elsewhere (uploads) keep every file they name inside them.
+    """
     folder = Path(folder)
     kind = detect_format(folder)
-    reader = {FORMAT_TOML: read_capture_toml, FORMAT_DILIGENT: read_diligent, FORMAT_LP: read_lp}[kind]
+    if kind == FORMAT_TOML:
+        return read_capture_toml(folder, outside_files=outside_files)
+    reader = {FORMAT_DILIGENT: read_diligent, FORMAT_LP: read_lp}[kind]
     return reader(folder)
 
 
-def _image_path(folder: Path, name: str, source: str) -> Path:
+def _image_path(folder: Path, name: str, source: str, *, what: str = "image", outside: bool = False) -> Path:
     if not isinstance(name, str) or not name.strip():
-        raise InputError(f"{source}: an image entry has no file name")
+        raise InputError(f"{source}: an {what} entry has no file name")
     path = (folder / name.strip()).resolve()
-    if not path.is_relative_to(folder.resolve()):
-        raise InputError(f"{source}: image {name!r} lies outside the capture folder")
+    if not outside and not path.is_relative_to(folder.resolve()):
+        raise InputError(f"{source}: {what} {name!r} lies outside the capture folder")
     if not path.is_file():
-        raise InputError(f"{source}: image {name!r} not found in {folder}")
+        raise InputError(f"{source}: {what} {name!r} not found in {folder}")
     return path
 
 
@@ -108,7 +137,162 @@ def _intensity(value: Any, what: str, source: str) -> np.ndarray:
     return rgb
 
 
-def read_capture_toml(folder: Path) -> CaptureSpec:
+def _vector(value: Any, what: str, source: str) -> np.ndarray:
+    if not isinstance(value, list) or len(value) != 3:
+        raise InputError(f"{source}: {what} must be [x, y, z]")
+    return np.array([_number(v, what, source) for v in value])
+
+
+@dataclass(frozen=True)
+class _ImageLight:
+    """What one ``[[image]]`` table says of its light (None: nothing, the calibration's then)."""
+
+    direction: np.ndarray | None = None
+    position: np.ndarray | None = None
+    axis: np.ndarray | None = None
+    anisotropy: float | None = None
+    intensity: np.ndarray | None = None
+    light: int | None = None
+
+
+def _image_light(entry: dict, where: str) -> _ImageLight:
+    has_angles = "tilt" in entry or "slant" in entry
+    given = [key for key, present in (("tilt/slant", has_angles), ("direction", "direction" in entry),
+                                      ("position", "position" in entry)) if present]
+    if len(given) > 1:
+        raise InputError(f"{where}: {' and '.join(given)} given; give one of tilt/slant, direction or position, not both")
+    direction = position = None
+    if has_angles:
+        if "tilt" not in entry or "slant" not in entry:
+            raise InputError(f"{where}: tilt and slant go together; give both")
+        direction = direction_from_tilt_slant(_number(entry["tilt"], "tilt", where),
+                                              _number(entry["slant"], "slant", where))
+    elif "direction" in entry:
+        direction = _vector(entry["direction"], "direction", where)
+    elif "position" in entry:
+        position = _vector(entry["position"], "position (mm)", where)
+    if position is None and ("axis" in entry or "anisotropy" in entry):
+        raise InputError(f"{where}: axis and anisotropy describe a near LED; give its position = [x, y, z] in mm")
+    anisotropy = None
+    if "anisotropy" in entry:
+        anisotropy = _number(entry["anisotropy"], "anisotropy", where)
+        if anisotropy < 0:
+            raise InputError(f"{where}: anisotropy is the LED's cos power, >= 0; got {anisotropy:g}")
+    light = entry.get("light")
+    if light is not None and (isinstance(light, bool) or not isinstance(light, int) or light < 1):
+        raise InputError(f"{where}: light is the number (1, 2, ...) of a light in the calibration, got {light!r}")
+    return _ImageLight(
+        direction=direction,
+        position=position,
+        axis=_vector(entry["axis"], "axis", where) if "axis" in entry else None,
+        anisotropy=anisotropy,
+        intensity=_intensity(entry["intensity"], "intensity", where) if "intensity" in entry else None,
+        light=None if light is None else light - 1,
+    )
+
+
+def _near_lights(positions: list, axes: list, anisotropy: list, source: str) -> NearLights:
+    try:
+        return NearLights(
+            np.array(positions, dtype=np.float64),
+            axes=None if all(a is None for a in axes) else np.array(
+                [a if a is not None else -p for a, p in zip(axes, positions)], dtype=np.float64),
+            anisotropy=np.array([0.0 if m is None else m for m in anisotropy]),
+        )
+    except ValueError as exc:
+        raise InputError(f"{source}: {exc}") from None
+
+
+def _resolve_lights(lights: list[_ImageLight], calibration: Any, names: list[str], source: str):
+    """Directions, near lights, intensities and the calibration's lights used, with override notes.
+
+    A light or intensity that an image gives overrides the calibration's (noted: it is usually a
+    leftover of an older setup); images without one take the calibration's light of their number.
+    """
+    notes: list[str] = []
+    chosen: list[int] | None = None
+    if calibration is not None:
+        count = len(calibration.directions)
+        explicit = [light.light for light in lights]
+        if any(k is not None for k in explicit):
+            chosen = [k if k is not None else i for i, k in enumerate(explicit)]
+        else:
+            if len(lights) != count:
+                raise InputError(
+                    f"{source}: the calibration has {count} lights but {len(lights)} images are listed; "
+                    "list one image per light in firing order, or give each image its light = N"
+                )
+            chosen = list(range(count))
+        for i, k in enumerate(chosen):
+            if k >= count:
+                raise InputError(f"{source}: image {names[i]} names light {k + 1}, the calibration has {count}")
+    directions, positions, axes, mus, intensities = [], [], [], [], []
+    for i, light in enumerate(lights):
+        k = None if chosen is None else chosen[i]
+        own = light.direction is not None or light.position is not None
+        if own and k is not None:
+            notes.append(f"{names[i]}: the light given in capture.toml overrides calibration light {k + 1}")
+        if light.direction is not None:
+            directions.append(light.direction)
+            positions.append(None)
+        elif light.position is not None:
+            positions.append(light.position)
+            directions.append(light.position)
+        elif k is not None:
+            near = calibration.near
+            positions.append(None if near is None else near.positions[k])
+            directions.append(calibration.directions[k])
+        else:
+            raise InputError(
+                f"{source}: image {names[i]} has no light; give tilt and slant (degrees), direction = [x, y, z], "
+                "position = [x, y, z] (mm), or a calibration"
+            )
+        axes.append(light.axis)
+        mus.append(light.anisotropy)
+        if light.intensity is not None:
+            if k is not None and calibration.intensities is not None:
+                notes.append(f"{names[i]}: the intensity given in capture.toml overrides calibration light {k + 1}'s")
+            intensities.append(light.intensity)
+        elif k is not None and calibration.intensities is not None:
+            intensities.append(np.asarray(calibration.intensities[k], dtype=np.float64))
+        else:
+            intensities.append(None)
+    near = None
+    placed = [p is not None for p in positions]
+    if any(placed):
+        if not all(placed):
+            raise InputError(
+                f"{source}: some lights have positions (near lights) and some only directions; "
+                "give every image a position in mm, or none"
+            )
+        near = _near_lights(positions, axes, mus, source)
+        directions = list(near.central_directions())
+    any_intensity = any(e is not None for e in intensities)
+    intensity = np.array([np.ones(3) if e is None else e for e in intensities]) if any_intensity else None
+    return np.array(directions, dtype=np.float64), near, intensity, chosen, notes
+
+
+def _optional_positive(doc: dict, key: str, source: str) -> float | None:
+    value = doc.get(key)
+    if value is None:
+        return None
+    value = _number(value, key, source)
+    if value <= 0:
+        raise InputError(f"{source}: {key} must be positive, got {value:g}")
+    return value
+
+
+def _flatten_degree(value: Any, source: str) -> int:
+    if value is True:
+        return DEFAULT_FLATTEN_DEGREE
+    if value is False or value is None:
+        return 0
+    if isinstance(value, int) and 1 <= value <= 4:
+        return value
+    raise InputError(f"{source}: flatten is true, false or the degree (1 to 4) of the surface to remove, got {value!r}")
+
+
+def read_capture_toml(folder: Path, *, outside_files: bool = False) -> CaptureSpec:
     """Read the project's own ``capture.toml`` (documented in README)."""
     folder = Path(folder)
     path = folder / "capture.toml"
@@ -126,8 +310,7 @@ def read_capture_toml(folder: Path) -> CaptureSpec:
     entries = doc.get("image")
     if not isinstance(entries, list) or not entries:
         raise InputError(f"{source}: no [[image]] entries; add one per photograph with its light")
-    images, directions, intensities = [], [], []
-    any_intensity = False
+    images, lights = [], []
     for k, entry in enumerate(entries, start=1):
         where = f"{source}: image {k}"
         if not isinstance(entry, dict):
@@ -136,41 +319,34 @@ def read_capture_toml(folder: Path) -> CaptureSpec:
         if extra:
             raise InputError(f"{where}: unknown key(s) {', '.join(sorted(extra))}")
         images.append(_image_path(folder, entry.get("file", ""), where))
-        has_angles = "tilt" in entry or "slant" in entry
-        if has_angles and "direction" in entry:
-            raise InputError(f"{where}: give either tilt/slant or direction, not both")
-        if has_angles:
-            if "tilt" not in entry or "slant" not in entry:
-                raise InputError(f"{where}: tilt and slant go together; give both")
-            tilt = _number(entry["tilt"], "tilt", where)
-            slant = _number(entry["slant"], "slant", where)
-            directions.append(direction_from_tilt_slant(tilt, slant))
-        elif "direction" in entry:
-            vector = entry["direction"]
-            if not isinstance(vector, list) or len(vector) != 3:
-                raise InputError(f"{where}: direction must be [x, y, z]")
-            directions.append(np.array([_number(v, "direction", where) for v in vector]))
-        else:
-            raise InputError(f"{where}: no light; give tilt and slant (degrees) or direction = [x, y, z]")
-        if "intensity" in entry:
-            any_intensity = True
-            intensities.append(_intensity(entry["intensity"], "intensity", where))
-        else:
-            intensities.append(np.ones(3))
-    color_space = doc.get("color_space", "linear")
-    if color_space not in ("linear", "srgb"):
-        raise InputError(f"{source}: color_space must be \"linear\" or \"srgb\", got {color_space!r}")
-    pixel_size = doc.get("pixel_size_mm")
-    if pixel_size is not None:
-        pixel_size = _number(pixel_size, "pixel_size_mm", source)
-        if pixel_size <= 0:
-            raise InputError(f"{source}: pixel_size_mm must be positive, got {pixel_size}")
+        lights.append(_image_light(entry, where))
+    calibration = None
+    if doc.get("calibration") is not None:
+        from selvedge.capture.calibfile import read_calibration
+
+        calibration = read_calibration(
+            _image_path(folder, doc["calibration"], source, what="calibration file", outside=outside_files)
+        )
+    names = [image.name for image in images]
+    directions, near, intensities, chosen, notes = _resolve_lights(lights, calibration, names, source)
+    color_space = doc.get("color_space", "auto")
+    if color_space not in COLOR_SPACES:
+        raise InputError(f"{source}: color_space must be one of {', '.join(map(repr, COLOR_SPACES))}, got {color_space!r}")
+    pixel_size = _optional_positive(doc, "pixel_size_mm", source)
+    if pixel_size is None and calibration is not None:
+        pixel_size = calibration.pixel_size_mm
+    camera_distance = _optional_positive(doc, "camera_distance_mm", source)
+    if camera_distance is None and calibration is not None:
+        camera_distance = calibration.camera_distance_mm
+    if near is not None and pixel_size is None:
+        raise InputError(f"{source}: near lights (positions in mm) need pixel_size_mm to place the pixels")
     saturation = doc.get("saturation")
     if saturation is not None:
         saturation = _number(saturation, "saturation", source)
         if not 0 < saturation <= 1:
             raise InputError(f"{source}: saturation is a fraction of full scale in (0, 1], got {saturation}")
     mask = doc.get("mask")
+    dark = doc.get("dark")
     metadata = doc.get("metadata", {})
     if not isinstance(metadata, dict):
         raise InputError(f"{source}: [metadata] must be a table")
@@ -178,13 +354,20 @@ def read_capture_toml(folder: Path) -> CaptureSpec:
         folder=folder,
         format=FORMAT_TOML,
         images=tuple(images),
-        directions=np.array(directions, dtype=np.float64),
-        intensities=np.array(intensities) if any_intensity else None,
-        mask=_image_path(folder, mask, f"{source}: mask") if mask is not None else None,
+        directions=directions,
+        intensities=intensities,
+        mask=_image_path(folder, mask, source, what="mask") if mask is not None else None,
         pixel_size_mm=pixel_size,
         color_space=color_space,
         saturation=saturation,
         metadata=dict(metadata),
+        near=near,
+        calibration=calibration,
+        calibration_lights=None if chosen is None else tuple(chosen),
+        dark=_image_path(folder, dark, source, what="dark frame") if dark is not None else None,
+        camera_distance_mm=camera_distance,
+        flatten=_flatten_degree(doc.get("flatten"), source),
+        notes=tuple(notes),
     )
 
 
@@ -285,3 +468,47 @@ def read_lp_file(path: Path) -> CaptureSpec:
     return CaptureSpec(
         folder=folder, format=FORMAT_LP, images=tuple(images), directions=np.array(directions, dtype=np.float64)
     )
+
+
+def decide_color_space(spec: CaptureSpec, override: str | None, warnings: list[str]) -> dict[str, Any]:
+    """Decide how the images encode light: declared, else the files' own tags; warn where unsure.
+
+    Returns the record's ``color_space`` entry: what was declared, what the files say, what was used.
+    """
+    declared = override or spec.color_space
+    if declared not in COLOR_SPACES:
+        raise InputError(f"unknown color space {declared!r}; use one of {', '.join(COLOR_SPACES)}")
+    tags = [read_color_space(path) for path in spec.images]
+    spaces = {tag.space for tag in tags}
+    first = tags[0]
+    info = probe_image(spec.images[0])
+    said = first.space if len(spaces) == 1 else None
+    if len(spaces) > 1:
+        warnings.append(
+            "the images' colour-space tags differ (" + ", ".join(sorted(str(s) for s in spaces)) + "); "
+            "export every photograph the same way"
+        )
+    if declared != "auto":
+        used = declared
+        if said is not None and said != declared:
+            warnings.append(
+                f"the images say they are {said} ({first.source}) but the capture declares {declared}; "
+                f"using {declared} as declared"
+            )
+    elif said is not None:
+        used = said
+    else:
+        # Untagged, or tagged with a space we do not decode (Adobe RGB, uncalibrated...).
+        used = "srgb" if info.format == "jpeg" else "linear"
+        if first.declared and len(spaces) == 1:
+            warnings.append(
+                f"the images' colour space ({first.source}) is neither sRGB nor linear; decoded as {used}: "
+                "convert them to sRGB or linear light for exact shading"
+            )
+        elif used == "linear" and info.bit_depth == 8:
+            warnings.append(
+                "8-bit images with no colour-space tag are taken as linear light; camera images are "
+                "usually sRGB-encoded: declare color_space = \"srgb\" (or --color-space srgb) if these are, "
+                "or shoot 16-bit linear TIFF/PNG from a raw converter"
+            )
+    return {"declared": declared, "file": said, "file_tag": first.source, "used": used}

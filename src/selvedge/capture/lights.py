@@ -7,6 +7,8 @@ from +z, so ``l = (cos τ sin σ, sin τ sin σ, cos σ)``.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 #: Two lights closer than this (degrees) count as the same light.
@@ -116,3 +118,160 @@ def noise_amplification(lights: np.ndarray) -> float:
         return float(np.sqrt(np.trace(np.linalg.inv(gram))))
     except np.linalg.LinAlgError:
         return float("inf")
+
+
+@dataclass(frozen=True)
+class NearLights:
+    """Point lights at known positions near the swatch (LEDs a few tens of centimetres away).
+
+    Positions are in millimetres in the capture frame: origin at the image
+    centre on the swatch plane z = 0, x to the image's right, y to its top,
+    z toward the camera.  A point X on the swatch sees light k from the
+    direction ``l = (P_k - X) / |P_k - X|`` with the relative irradiance
+
+    ``a_k(X) = (|P_k - O|² / |P_k - X|²) · (cos θ_k(X) / cos θ_k(O))^μ_k``
+
+    (inverse-square falloff and an LED's cos-power emission about its axis
+    ``d_k``, ``cos θ = d_k · (X - P_k) / |X - P_k|``), normalised to 1 at the
+    frame's centre O, so a light's intensity keeps its meaning: the
+    irradiance it gives the centre of the swatch.
+
+    Attributes
+    ----------
+    positions : ndarray, shape (K, 3)
+        Light positions, mm; every z must be positive.
+    axes : ndarray, shape (K, 3), optional
+        Unit vectors along which each LED emits most; default: from the
+        light toward the frame's centre.
+    anisotropy : ndarray, shape (K,), optional
+        Cos-power μ of each LED's emission (0, the default: isotropic).
+
+    References
+    ----------
+    R. Mecca, A. Wetzler, A. M. Bruckstein and R. Kimmel, "Near field
+    photometric stereo with point light sources", SIAM J. Imaging Sciences
+    7(4), 2014; Y. Quéau, B. Durix, T. Wu, D. Cremers, F. Lauze and
+    J.-D. Durou, "LED-based photometric stereo: modeling, calibration and
+    numerical solution", J. Math. Imaging Vision 60, 2018.
+    """
+
+    positions: np.ndarray
+    axes: np.ndarray | None = None
+    anisotropy: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        positions = np.asarray(self.positions, dtype=np.float64)
+        if positions.ndim != 2 or positions.shape[1] != 3:
+            raise ValueError(f"light positions must have shape (K, 3) in mm, got {positions.shape}")
+        if not np.all(np.isfinite(positions)):
+            raise ValueError("light positions must be finite numbers (mm)")
+        if np.any(positions[:, 2] <= 0):
+            k = int(np.argmax(positions[:, 2] <= 0))
+            raise ValueError(
+                f"light {k + 1} is at z = {positions[k, 2]:g} mm, at or below the swatch plane; "
+                "near lights must have z > 0 (toward the camera)"
+            )
+        count = len(positions)
+        if self.axes is None:
+            axes = -positions / np.linalg.norm(positions, axis=1, keepdims=True)
+        else:
+            axes = np.asarray(self.axes, dtype=np.float64)
+            if axes.shape != (count, 3):
+                raise ValueError(f"LED axes must have shape ({count}, 3), got {axes.shape}")
+            length = np.linalg.norm(axes, axis=1, keepdims=True)
+            if not np.all(np.isfinite(length)) or np.any(length < 1e-12):
+                raise ValueError("every LED axis needs a finite, non-zero vector")
+            axes = axes / length
+        mu = np.zeros(count) if self.anisotropy is None else np.broadcast_to(
+            np.asarray(self.anisotropy, dtype=np.float64), (count,)
+        ).copy()
+        if not np.all(np.isfinite(mu)) or np.any(mu < 0):
+            raise ValueError("LED anisotropy (cos power) must be a finite number >= 0")
+        object.__setattr__(self, "positions", positions)
+        object.__setattr__(self, "axes", axes)
+        object.__setattr__(self, "anisotropy", mu)
+
+    def __len__(self) -> int:
+        return len(self.positions)
+
+    def light(self, k: int) -> "NearLights":
+        """Light ``k`` alone (its field costs K times less memory than all of them)."""
+        return NearLights(self.positions[k : k + 1], self.axes[k : k + 1], self.anisotropy[k : k + 1])
+
+    def central_directions(self) -> np.ndarray:
+        """(K, 3) unit directions toward each light from the frame's centre."""
+        return self.positions / np.linalg.norm(self.positions, axis=1, keepdims=True)
+
+    def field(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Directions toward the lights and relative irradiance at surface points.
+
+        Parameters
+        ----------
+        points : ndarray, shape (N, 3)
+            Points in mm in the capture frame (see :func:`pixel_points`).
+
+        Returns
+        -------
+        directions : ndarray, shape (K, N, 3), float32
+            Unit vectors from each point toward each light.
+        falloff : ndarray, shape (K, N), float32
+            ``a_k(X)`` above: 1 at the frame's centre.
+        """
+        X = np.asarray(points, dtype=np.float64)
+        if X.ndim != 2 or X.shape[1] != 3:
+            raise ValueError(f"points must have shape (N, 3) in mm, got {X.shape}")
+        offset = self.positions[:, None, :] - X[None]  # (K, N, 3) toward the light
+        distance2 = np.einsum("knc,knc->kn", offset, offset)
+        distance = np.sqrt(distance2)
+        directions = offset / distance[..., None]
+        centre2 = np.einsum("kc,kc->k", self.positions, self.positions)
+        falloff = centre2[:, None] / distance2
+        if np.any(self.anisotropy > 0):
+            cos = np.maximum(-np.einsum("knc,kc->kn", directions, self.axes), 0.0)
+            cos0 = np.maximum(-(self.central_directions() * self.axes).sum(axis=1), 1e-9)
+            falloff *= (cos / cos0[:, None]) ** self.anisotropy[:, None]
+        return directions.astype(np.float32), falloff.astype(np.float32)
+
+
+def pixel_points(
+    rows: slice | np.ndarray,
+    cols: slice | np.ndarray,
+    shape: tuple[int, int],
+    pixel_size_mm: float,
+    *,
+    height_mm: np.ndarray | None = None,
+) -> np.ndarray:
+    """Capture-frame points (mm) of pixel centres, for near-light fields.
+
+    The origin is the image centre on the swatch plane z = 0, x to the
+    right, y up: pixel (row r, col c) of an (H, W) image is at
+    ``x = (c - (W - 1) / 2) · s``, ``y = ((H - 1) / 2 - r) · s``.
+
+    Parameters
+    ----------
+    rows, cols : slice or ndarray of int
+        The pixels: a grid (slices) or matching index arrays.
+    shape : (H, W)
+        Image size.
+    pixel_size_mm : float
+        Size of a pixel on the swatch plane, mm.
+    height_mm : ndarray, optional
+        z of each point (same shape as the selected pixels), default 0.
+
+    Returns
+    -------
+    points : ndarray, shape (N, 3), float64
+    """
+    if not pixel_size_mm > 0:
+        raise ValueError(f"pixel_size_mm must be positive, got {pixel_size_mm}")
+    H, W = shape
+    if isinstance(rows, slice) or isinstance(cols, slice):
+        r = np.arange(H)[rows] if isinstance(rows, slice) else np.asarray(rows)
+        c = np.arange(W)[cols] if isinstance(cols, slice) else np.asarray(cols)
+        r, c = (a.ravel() for a in np.meshgrid(r, c, indexing="ij"))
+    else:
+        r, c = np.asarray(rows).ravel(), np.asarray(cols).ravel()
+    x = (c - (W - 1) / 2.0) * pixel_size_mm
+    y = ((H - 1) / 2.0 - r) * pixel_size_mm
+    z = np.zeros_like(x, dtype=np.float64) if height_mm is None else np.asarray(height_mm, np.float64).ravel()
+    return np.stack([x, y, z], axis=1)

@@ -12,34 +12,33 @@ from __future__ import annotations
 
 import json
 import os
-import platform
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from selvedge import __version__
-from selvedge.capture import integration, planning, quality, report, solvers
-from selvedge.capture.formats import CaptureSpec, read_capture_folder
-from selvedge.capture.lights import tilt_slant_from_direction, validate_lights
+from selvedge.capture import flatness, integration, planning, quality, report, solvers
+from selvedge.capture.record import WHITE_PERCENTILE, capture_record
+from selvedge.capture.formats import CaptureSpec, decide_color_space, read_capture_folder
+from selvedge.capture.illumination import FlatField, Illumination
+from selvedge.capture.lights import validate_lights
 from selvedge.errors import InputError
 from selvedge.files import atomic_directory
 from selvedge.maps import encoding
-from selvedge.maps.io import DEFAULT_MAX_PIXELS, encode_png, full_scale, probe_image, read_image, write_png, write_tiff
+from selvedge.maps.io import (
+    DEFAULT_MAX_PIXELS, encode_png, full_scale, probe_image, read_image, read_tiff, write_png, write_tiff,
+)
 
 METHODS = ("ls", "robust")
 #: Pixels solved per tile: small enough for the tile's float copies to stay in cache.
 TILE_PIXELS = 1 << 15
 #: Default fraction of full scale at which a sample counts as clipped.
 DEFAULT_SATURATION = 0.995
-#: The albedo is scaled so that this percentile of its brightest channel is white.
-WHITE_PERCENTILE = 99.0
 #: Longest side of the map previews embedded in report.html.
 PREVIEW_SIZE = 512
 
@@ -131,26 +130,37 @@ def _load_mask(spec: CaptureSpec, height: int, width: int) -> np.ndarray | None:
     return mask
 
 
+def _linear(raw: np.ndarray, lut: np.ndarray | None, top: float, srgb: bool) -> np.ndarray:
+    """Code values (any layout) as linear float32 light, full scale 1."""
+    if lut is not None and srgb:
+        return lut[raw]
+    values = raw.astype(np.float32)
+    if top != 1.0:
+        values *= np.float32(1.0 / top)
+    return values
+
+
 def _solve_tiles(
     stack: np.ndarray,
-    lights: np.ndarray,
+    illumination: Illumination,
     *,
     mask: np.ndarray | None,
-    intensities: np.ndarray | None,
+    dark: np.ndarray | None,
     srgb: bool,
     saturation: float,
     method: str,
     progress: Progress,
+    stage: str = "solve",
 ) -> dict[str, np.ndarray]:
-    """Solve over row tiles of the stack; returns full-size per-pixel arrays."""
+    """Solve over row tiles of the stack; returns full-size per-pixel arrays.
+
+    ``dark`` (H, W, C), of the stack's sample type, is subtracted from every
+    image in linear light before the observations are divided by the light.
+    """
     K, H, W, C = stack.shape
     lut = encoding.decode_lut(stack.dtype, srgb=srgb)
     top = full_scale(stack.dtype)
     clip_code = saturation * top if stack.dtype.kind != "f" else np.inf
-    scale = None
-    if intensities is not None:
-        gains = intensities[:, :C] if C == 3 else intensities.mean(axis=1, keepdims=True)
-        scale = np.ascontiguousarray((1.0 / gains).T.astype(np.float32)[:, :, None])  # (C, K, 1)
     out = {
         "normals": np.full((H, W, 3), np.nan, np.float32),
         "albedo": np.zeros((H, W, C), np.float32),
@@ -160,6 +170,7 @@ def _solve_tiles(
         "highlight": np.zeros((H, W), np.uint16),
         "saturated": np.zeros((H, W), np.uint16),
         "gloss": np.zeros((H, W), np.float32),
+        "fallback": np.ones((H, W), bool),
     }
     rows = max(1, TILE_PIXELS // W)
     starts = list(range(0, H, rows))
@@ -176,14 +187,15 @@ def _solve_tiles(
             raw = raw[:, select]
         # Channel planes (C, K, n) for the solvers, converted to linear float in one pass.
         planar = np.moveaxis(raw, 2, 0)
-        if lut is not None and srgb:
-            values = lut[planar]
-        else:
-            values = planar.astype(np.float32)
-            if top != 1.0:
-                values *= np.float32(1.0 / top)
-        if scale is not None:
-            values *= scale
+        values = _linear(planar, lut, top, srgb)
+        if dark is not None:
+            ambient = dark[r0:r1].reshape((r1 - r0) * W, C)
+            ambient = _linear(np.moveaxis(ambient if select is None else ambient[select], 1, 0), lut, top, srgb)
+            values -= ambient[:, None]
+            np.maximum(values, 0.0, out=values)
+        lights, divisor = illumination.tile(r0, r1, select)
+        if divisor is not None:
+            values /= divisor if C == divisor.shape[0] else divisor.mean(axis=0, keepdims=True)
         valid = None
         if raw.max() >= clip_code:
             valid = np.all(planar < clip_code, axis=0)
@@ -202,7 +214,7 @@ def _solve_tiles(
     with threadpool_limits(limits=1, user_api="blas"), ThreadPoolExecutor(_workers()) as pool:
         for _ in pool.map(work, starts):
             done += 1
-            progress("solve", done, len(starts))
+            progress(stage, done, len(starts))
     return out
 
 
@@ -232,9 +244,52 @@ def _preview(image: np.ndarray) -> bytes:
     return encode_png(image)
 
 
-def _finite_range(values: np.ndarray) -> list[float]:
-    finite = values[np.isfinite(values)]
-    return [float(finite.min()), float(finite.max())] if finite.size else [0.0, 0.0]
+@dataclass
+class CaptureJob:
+    """Everything one capture run decided before the pixels are decoded."""
+
+    spec: CaptureSpec
+    lights: np.ndarray
+    assessment: planning.LayoutAssessment
+    warnings: list[str]
+    mask: np.ndarray | None
+    method: str
+    integration_method: str
+    height: int
+    width: int
+    max_pixels: int | None
+    progress: Progress
+    color_space: dict[str, Any]
+    flatten: int
+    illumination: Illumination = field(init=False)
+
+    @property
+    def srgb(self) -> bool:
+        return self.color_space["used"] == "srgb"
+
+
+def _illumination(spec: CaptureSpec, lights: np.ndarray, height: int, width: int) -> Illumination:
+    """The capture's light model: intensities, flat fields from the calibration, near lights."""
+    flat = None
+    calibration = spec.calibration
+    if calibration is not None and calibration.flat_field_files:
+        if tuple(calibration.image_size) != (width, height):
+            raise InputError(
+                f"the calibration's photographs are {calibration.image_size[0]}x{calibration.image_size[1]} but "
+                f"the capture's images are {width}x{height}; calibrate with the capture's camera and framing"
+            )
+        chosen = spec.calibration_lights or tuple(range(len(lights)))
+        gains = np.stack([read_tiff(calibration.flat_field_files[k]) for k in chosen])
+        flat = FlatField(gains, (height, width))
+    return Illumination(
+        directions=lights,
+        shape=(height, width),
+        intensities=spec.intensities,
+        flat_field=flat,
+        near=spec.near,
+        pixel_size_mm=spec.pixel_size_mm,
+        camera_distance_mm=spec.camera_distance_mm,
+    )
 
 
 def run_capture(
@@ -246,6 +301,9 @@ def run_capture(
     max_pixels: int | None = DEFAULT_MAX_PIXELS,
     overwrite: bool = False,
     progress: Progress | None = None,
+    color_space: str | None = None,
+    flatten: int | None = None,
+    outside_files: bool = False,
 ) -> CaptureResult:
     """Run photometric stereo on a capture folder and write the map set to ``output``.
 
@@ -266,6 +324,13 @@ def run_capture(
         Replace an existing output folder.
     progress : callable(stage, done, total), optional
         Called as the work advances.
+    color_space : {"auto", "linear", "srgb"}, optional
+        How pixel values encode light, over the capture's own ``color_space``.
+    flatten : int, optional
+        Degree of the low-order surface to remove from the height (0: none),
+        over the capture's own ``flatten``.
+    outside_files : bool
+        Let capture.toml's calibration file lie outside the folder.
     """
     progress = progress or _no_progress
     started = time.perf_counter()
@@ -273,8 +338,8 @@ def run_capture(
     output = Path(output)
     if output.exists() and not overwrite and (not output.is_dir() or any(output.iterdir())):
         raise InputError(f"{output} already exists; choose another output or pass --overwrite")
-    spec = read_capture_folder(folder)
-    warnings: list[str] = []
+    spec = read_capture_folder(folder, outside_files=outside_files)
+    warnings: list[str] = list(spec.notes)
     try:
         lights = validate_lights(spec.directions, names=spec.names)
     except ValueError as exc:
@@ -294,8 +359,17 @@ def run_capture(
         raise InputError(
             f"unknown integration method {integration_method!r}; use one of {', '.join(integration.METHODS)}"
         )
+    degree = spec.flatten if flatten is None else int(flatten)
+    if not 0 <= degree <= 4:
+        raise InputError(f"flatten takes the degree of the surface to remove, 1 to 4 (0: off), got {degree}")
     assessment = planning.assess_layout(lights, names=spec.names)
     warnings.extend(assessment.warnings)
+    job = CaptureJob(
+        spec=spec, lights=lights, assessment=assessment, warnings=warnings, mask=mask, method=method,
+        integration_method=integration_method, height=height, width=width, max_pixels=max_pixels,
+        progress=progress, color_space=decide_color_space(spec, color_space, warnings), flatten=degree,
+    )
+    job.illumination = _illumination(spec, lights, height, width)
 
     # Maps are encoded on a writer pool as soon as each is ready, overlapping
     # the encoding (single-threaded in OpenCV) with the rest of the work.
@@ -305,10 +379,7 @@ def run_capture(
         def save(write: Callable, name: str, data: np.ndarray) -> None:
             pending.append(writer.submit(write, staging / name, data))
 
-        record = _capture_into(
-            staging, save, spec, lights, assessment, warnings, mask, method, integration_method,
-            height, width, max_pixels, progress,
-        )
+        record = _capture_into(staging, save, job)
         for future in pending:
             future.result()
         record["elapsed_s"] = round(time.perf_counter() - started, 3)
@@ -318,50 +389,78 @@ def run_capture(
     return CaptureResult(output=output, record=record, warnings=warnings)
 
 
-def _capture_into(
-    staging: Path,
-    save: Callable[[Callable, str, np.ndarray], None],
-    spec: CaptureSpec,
-    lights: np.ndarray,
-    assessment: planning.LayoutAssessment,
-    warnings: list[str],
-    mask: np.ndarray | None,
-    method: str,
-    integration_method: str,
-    height: int,
-    width: int,
-    max_pixels: int | None,
-    progress: Progress,
-) -> dict[str, Any]:
+def _load_dark(job: CaptureJob, stack: np.ndarray) -> np.ndarray | None:
+    """The dark frame, checked against the stack's size and sample type."""
+    path = job.spec.dark
+    if path is None:
+        return None
+    dark = read_image(path, max_pixels=job.max_pixels)
+    channels = stack.shape[3]
+    if dark.ndim == 2:
+        dark = dark[..., None]
+    if dark.shape[:2] != (job.height, job.width) or dark.shape[2] != channels or dark.dtype != stack.dtype:
+        raise InputError(
+            f"dark frame {path.name} is {dark.shape[1]}x{dark.shape[0]}, {dark.shape[2]} channel(s), {dark.dtype}; "
+            f"it must match the images ({job.width}x{job.height}, {channels} channel(s), {stack.dtype}): "
+            "shoot it with the same camera settings, lights off"
+        )
+    return dark
+
+
+def _solve(job: CaptureJob, stack: np.ndarray, dark: np.ndarray | None) -> tuple[dict, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Solve the normals and integrate them: (solved arrays, normals, height, p, q).
+
+    Near lights are solved twice: first with the swatch on its plane, then
+    with each pixel raised to the height the first solve integrated to, so
+    the directions and falloff are those of the surface's own points.
+    """
+    spec, mask = job.spec, job.mask
+    saturation = spec.saturation if spec.saturation is not None else DEFAULT_SATURATION
+    illumination = job.illumination
+    passes = 2 if illumination.near is not None else 1
+    for step in range(passes):
+        solved = _solve_tiles(
+            stack, illumination, mask=mask, dark=dark, srgb=job.srgb, saturation=saturation,
+            method=job.method, progress=job.progress, stage="solve" if step == 0 else "refine",
+        )
+        region = mask if mask is not None else np.ones((job.height, job.width), bool)
+        normals = solved["normals"]
+        solved_px = region & np.isfinite(normals).all(axis=2)
+        normals[region & ~solved_px] = (0.0, 0.0, 1.0)
+        job.progress("integrate", 0, 1)
+        p, q = integration.gradients_from_normals(normals, mask=mask)
+        height_map = integration.integrate_gradients(p, q, method=job.integration_method, mask=mask)
+        job.progress("integrate", 1, 1)
+        if step + 1 < passes:
+            illumination = illumination.with_height(np.nan_to_num(height_map) * spec.pixel_size_mm)
+    solved["unsolved"] = region & ~solved_px
+    return solved, normals, height_map, p, q
+
+
+def _capture_into(staging: Path, save: Callable[[Callable, str, np.ndarray], None], job: CaptureJob) -> dict[str, Any]:
     """Solve, integrate and hand each map to ``save``; returns the capture record."""
+    spec, lights, mask, warnings = job.spec, job.lights, job.mask, job.warnings
+    height, width = job.height, job.width
     K = len(lights)
     folder = spec.folder
-    stack = _load_stack(spec, height, width, max_pixels=max_pixels, progress=progress)
+    stack = _load_stack(spec, height, width, max_pixels=job.max_pixels, progress=job.progress)
     channels = stack.shape[3]
     saturation = spec.saturation if spec.saturation is not None else DEFAULT_SATURATION
-    solved = _solve_tiles(
-        stack,
-        lights,
-        mask=mask,
-        intensities=spec.intensities,
-        srgb=spec.color_space == "srgb",
-        saturation=saturation,
-        method=method,
-        progress=progress,
-    )
+    solved, normals, height_map, p, q = _solve(job, stack, _load_dark(job, stack))
     bit_depth = int(stack.dtype.itemsize * 8)
     del stack
 
     region = mask if mask is not None else np.ones((height, width), bool)
-    normals = solved["normals"]
-    solved_px = region & np.isfinite(normals).all(axis=2)
-    unsolved = int(region.sum() - solved_px.sum())
+    unsolved = int(solved.pop("unsolved").sum())
     if unsolved:
         warnings.append(
             f"{unsolved:,} pixel(s) had fewer than three usable images and no normal; "
             "they are flat in the maps"
         )
-        normals[region & ~solved_px] = (0.0, 0.0, 1.0)
+    removed = None
+    if job.flatten:
+        height_map, normals, removed = flatness.flatten_surface(height_map, normals, mask=mask, degree=job.flatten)
+        p, q = integration.gradients_from_normals(normals, mask=mask)
     normal16 = encoding.encode_normals(normals, mask=mask)
     save(write_png, "normal.png", normal16)
     stats = quality.summary_statistics(
@@ -401,11 +500,13 @@ def _capture_into(
         quality.confidence_channels(solved["residual"], solved["used"], K, mask=mask), np.uint8
     )
     save(write_png, "confidence.png", confidence8)
+    # Which fit each pixel kept: the robust one only where discounting its outliers was significant.
+    robust8 = np.where(solved["fallback"], 0, 255).astype(np.uint8)
+    if mask is not None:
+        robust8[~mask] = 0
+    save(write_png, "robust.png", robust8)
+    stats["robust_fraction"] = float(np.mean(~solved["fallback"][region])) if job.method == "robust" else 0.0
 
-    progress("integrate", 0, 1)
-    p, q = integration.gradients_from_normals(normals, mask=mask)
-    height_map = integration.integrate_gradients(p, q, method=integration_method, mask=mask)
-    progress("integrate", 1, 1)
     if mask is not None:
         p = np.where(mask, p, np.nan).astype(np.float32)
         q = np.where(mask, q, np.nan).astype(np.float32)
@@ -413,77 +514,12 @@ def _capture_into(
     save(write_png, "height.png", height16)
     for name, data in (("height.tif", height_map), ("p.tif", p), ("q.tif", q)):
         save(write_tiff, name, data)
-    progress("write", 0, 1)
+    job.progress("write", 0, 1)
 
-    tilts, slants = tilt_slant_from_direction(lights)
-    pixel_size = spec.pixel_size_mm
-    record: dict[str, Any] = {
-        "selvedge_version": __version__,
-        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "input": {
-            "folder": str(folder.resolve()),
-            "format": spec.format,
-            "images": spec.names,
-            "bit_depth": bit_depth,
-            "channels": channels,
-            "color_space": spec.color_space,
-            "mask": spec.mask.name if spec.mask else None,
-            "saturation": saturation,
-        },
-        "metadata": spec.metadata,
-        "lights": [
-            {
-                "image": name,
-                "direction": [round(float(v), 9) for v in light],
-                "tilt_deg": round(float(t), 6),
-                "slant_deg": round(float(s), 6),
-                "intensity": None if spec.intensities is None else [float(v) for v in spec.intensities[k]],
-            }
-            for k, (name, light, t, s) in enumerate(zip(spec.names, lights, tilts, slants))
-        ],
-        "method": method,
-        "integration": integration_method,
-        "image_size": {"width": width, "height": height},
-        "pixel_size_mm": pixel_size,
-        "physical_size_mm": None
-        if pixel_size is None
-        else {"width": width * pixel_size, "height": height * pixel_size},
-        "maps": {
-            "albedo.png": {
-                "encoding": "sRGB 8-bit" + (" RGBA, alpha = mask" if mask is not None else " RGB"),
-                "scale": white_scale,
-                "note": f"linear albedo x scale, so the {WHITE_PERCENTILE:g}th percentile is white",
-            },
-            "normal.png": {"encoding": "16-bit RGB, v = (n + 1) / 2 * 65535, OpenGL (+Y)"},
-            "height.tif": {"encoding": "float32, pixel units, median 0", "range_px": list(height_range)},
-            "height.png": {
-                "encoding": "16-bit; 0 outside the mask, 1..65535 spans range_px linearly",
-                "range_px": list(height_range),
-                "range_mm": None if pixel_size is None else [v * pixel_size for v in height_range],
-            },
-            "p.tif": {"encoding": "float32, dz/dx (x right), pixel units", "range": _finite_range(p)},
-            "q.tif": {"encoding": "float32, dz/dy (y up), pixel units", "range": _finite_range(q)},
-            "gloss.png": {
-                "encoding": "8-bit, 255 * (1 - exp(-g)) with g the discounted highlight above the diffuse fit "
-                "times the albedo scale (g = 1: as bright as white)",
-                "scale": white_scale,
-            },
-            "confidence.png": {
-                "encoding": "8-bit RGB; R fit quality (1 - residual/0.2), G fraction of images used, "
-                "B overall confidence"
-            },
-        },
-        "statistics": stats,
-        "lights_assessment": {
-            "condition_number": assessment.condition_number,
-            "noise_amplification": assessment.noise_amplification,
-            "ideal_noise_amplification": assessment.ideal_amplification,
-            "efficiency": assessment.efficiency,
-        },
-        "warnings": warnings,
-        "environment": {"python": platform.python_version(), "machine": platform.machine()},
-    }
-
+    record = capture_record(job, {
+        "bit_depth": bit_depth, "channels": channels, "saturation": saturation, "white_scale": white_scale,
+        "height_range": height_range, "p": p, "q": q, "statistics": stats, "flattened": removed,
+    })
     previews = {
         "albedo": _preview(albedo8),
         "normal": _preview(normal16),
@@ -498,7 +534,7 @@ def _capture_into(
             "format": spec.format,
             "date": record["created"],
             "image_size": [width, height],
-            "lights_assessment": assessment,
+            "lights_assessment": job.assessment,
             "light_names": spec.names,
         },
         images=previews,

@@ -67,14 +67,25 @@ class StoredFile:
         return MEDIA_TYPES.get(self.extension, "application/octet-stream")
 
 
-def source_digest(folder: Path) -> str:
-    """SHA-256 over the capture folder's own files (names and contents), so re-ingesting is detected."""
+def source_digest(folder: Path, *, also: tuple[Path, ...] = ()) -> str:
+    """SHA-256 over the capture folder's own files (names and contents), so re-ingesting is detected.
+
+    ``also``: files outside the folder that the capture depends on (a rig's calibration), so the
+    same photographs under a new calibration are a new sample.
+    """
     hasher = hashlib.sha256()
-    for path in sorted(p for p in Path(folder).iterdir() if p.is_file()):
+    for path in [*sorted(p for p in Path(folder).iterdir() if p.is_file()), *also]:
         hasher.update(path.name.encode() + b"\0")
         hash_file(path, hasher)
         hasher.update(b"\0")
     return hasher.hexdigest()
+
+
+def _calibration_files(spec) -> tuple[Path, ...]:
+    calibration = spec.calibration
+    if calibration is None:
+        return ()
+    return (calibration.path, *(calibration.flat_field_files or ()))
 
 
 def _png(role: str, image: np.ndarray) -> StoredFile:
@@ -189,8 +200,7 @@ def build_derivatives(maps_dir: Path) -> tuple[list[StoredFile], dict[str, Any]]
     return files, facts
 
 
-def _photo_files(folder: Path, srgb: bool) -> list[StoredFile]:
-    spec = read_capture_folder(folder)
+def _photo_files(spec, srgb: bool) -> list[StoredFile]:
     files = []
     for k, path in enumerate(spec.images):
         extension = path.suffix.lower().lstrip(".") or "bin"
@@ -215,6 +225,7 @@ def ingest_capture(
     pixel_size_mm: float | None = None,
     method: str | None = None,
     progress: Progress | None = None,
+    outside_files: bool = False,
 ) -> IngestResult:
     """Capture ``folder`` and store it as a sample (or find it, if it is already in).
 
@@ -231,10 +242,12 @@ def ingest_capture(
         For captures that do not state their pixel size.
     method : str, optional
         Photometric-stereo solver (default as :func:`~selvedge.capture.pipeline.run_capture`).
+    outside_files : bool
+        Let the capture's calibration file lie outside the folder (never for uploads).
     """
     folder = Path(folder)
-    spec = read_capture_folder(folder)
-    digest = source_digest(folder)
+    spec = read_capture_folder(folder, outside_files=outside_files)
+    digest = source_digest(folder, also=_calibration_files(spec))
     existing = find_ingested(catalogue, digest=digest)
     if existing is not None:
         return existing
@@ -251,11 +264,13 @@ def ingest_capture(
 
     staging = catalogue.staging_folder()
     try:
-        result = run_capture(folder, staging / "maps", method=method, progress=progress)
+        result = run_capture(
+            folder, staging / "maps", method=method, progress=progress, outside_files=outside_files
+        )
         if spec.pixel_size_mm is None:
             _set_pixel_size(staging / "maps" / "capture.json", pixel_size)
         files, facts = build_derivatives(staging / "maps")
-        files += _photo_files(folder, spec.color_space == "srgb")
+        files += _photo_files(spec, result.record["input"]["color_space"] == "srgb")
         sample_id = _store(catalogue, files, facts, fields, digest=digest, source="capture", pixel_size=pixel_size)
     finally:
         shutil.rmtree(staging, ignore_errors=True)

@@ -53,7 +53,11 @@ MiB = 1 << 20
 #: Image files a capture folder may hold (photographs and the mask).
 IMAGE_SUFFIXES = frozenset({".png", ".jpg", ".jpeg", ".tif", ".tiff"})
 #: Capture description files, by exact (case-insensitive) name.
-CAPTURE_FILES = frozenset({"capture.toml", "filenames.txt", "light_directions.txt", "light_intensities.txt"})
+#: A light calibration travels inside an uploaded capture as calib.toml or calibration.toml (with its
+#: flat-field TIFFs, which are images).
+CAPTURE_FILES = frozenset({
+    "capture.toml", "filenames.txt", "light_directions.txt", "light_intensities.txt", "calib.toml", "calibration.toml",
+})
 #: Small text files that may ride along (notes, exported metadata).
 NOTE_SUFFIXES = frozenset({".txt", ".md", ".json", ".lp"})
 NOTE_NAMES = frozenset({"readme", "license", "notes"})
@@ -164,7 +168,7 @@ def _classify(parts: tuple[str, ...], info: zipfile.ZipInfo, limits: UploadLimit
         return "text"
     raise InputError(
         f"zip entry {_display(info.filename)!r} is not an image or a capture file; a capture zip holds images "
-        "(.png .jpg .jpeg .tif .tiff), capture.toml, filenames.txt, light_directions.txt, light_intensities.txt, "
+        "(.png .jpg .jpeg .tif .tiff), capture.toml, calib.toml, filenames.txt, light_directions.txt, light_intensities.txt, "
         "*.lp and small notes (.txt .md .json); remove it"
     )
 

@@ -3,6 +3,10 @@
 PNG and JPEG go through OpenCV (it keeps 16-bit PNGs, unlike Pillow); TIFF
 through tifffile (it keeps float and 16-bit samples).  Arrays are always RGB
 order here; OpenCV's BGR never leaks out of this module.
+
+Writers can tag what they write ("srgb" or "linear", see
+:mod:`selvedge.maps.colorspace`), and :func:`read_color_space` reads such tags
+back from any PNG, JPEG or TIFF.
 """
 
 from __future__ import annotations
@@ -20,6 +24,24 @@ import numpy as np
 import tifffile
 
 from selvedge.errors import InputError
+from selvedge.maps.colorspace import ColorSpaceTag, read_color_space, tag_jpeg, tag_png
+
+__all__ = [
+    "DEFAULT_MAX_PIXELS",
+    "IMAGE_SUFFIXES",
+    "PNG_SIGNATURE",
+    "ColorSpaceTag",
+    "ImageInfo",
+    "encode_png",
+    "full_scale",
+    "probe_image",
+    "read_color_space",
+    "read_image",
+    "read_tiff",
+    "write_jpeg",
+    "write_png",
+    "write_tiff",
+]
 
 # OpenCV logs its own decoder failures to stderr; we report them ourselves, in one line.
 cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
@@ -240,10 +262,14 @@ def full_scale(dtype: np.dtype) -> float:
     return 1.0
 
 
-def write_png(path: Path, image: np.ndarray, *, compression: int | None = None) -> None:
+def write_png(
+    path: Path, image: np.ndarray, *, compression: int | None = None, color_space: str | None = None
+) -> None:
     """Encode an 8- or 16-bit grey, RGB or RGBA array (RGB order) as PNG.
 
-    ``compression`` None keeps OpenCV's default setting.
+    ``compression`` None keeps OpenCV's default setting.  ``color_space``
+    "srgb" adds sRGB and gAMA 0.45455 chunks, "linear" a gAMA 1.0 chunk (see
+    :func:`selvedge.maps.colorspace.tag_png`); None writes no colour chunk.
     """
     if image.dtype not in (np.uint8, np.uint16):
         raise ValueError(f"PNG needs uint8 or uint16 samples, got {image.dtype}; convert first")
@@ -256,17 +282,48 @@ def write_png(path: Path, image: np.ndarray, *, compression: int | None = None) 
     ok, encoded = cv2.imencode(".png", image, params)
     if not ok:
         raise OSError(f"{path}: PNG encoding failed")
-    Path(path).write_bytes(encoded.tobytes())
+    Path(path).write_bytes(tag_png(encoded.tobytes(), color_space))
 
 
-def encode_png(image: np.ndarray) -> bytes:
-    """PNG bytes of an 8/16-bit grey or RGB(A) array in RGB order (for embedding)."""
+def encode_png(image: np.ndarray, *, color_space: str | None = None) -> bytes:
+    """PNG bytes of an 8/16-bit grey or RGB(A) array in RGB order (for embedding).
+
+    ``color_space`` tags the bytes as in :func:`write_png`.
+    """
     if image.ndim == 3:
         image = cv2.cvtColor(image, cv2.COLOR_RGB2BGR if image.shape[2] == 3 else cv2.COLOR_RGBA2BGRA)
     ok, encoded = cv2.imencode(".png", image)
     if not ok:
         raise OSError("PNG encoding failed")
-    return encoded.tobytes()
+    return tag_png(encoded.tobytes(), color_space)
+
+
+def write_jpeg(path: Path, image: np.ndarray, *, quality: int = 90, color_space: str | None = "srgb") -> None:
+    """Encode an 8-bit grey or RGB array (RGB order) as a baseline JPEG.
+
+    Parameters
+    ----------
+    path : Path
+        Output file.
+    image : ndarray, shape (H, W) or (H, W, 3), uint8
+        Samples in RGB order.
+    quality : int
+        libjpeg quality, 0-100.
+    color_space : {"srgb", "linear"} or None
+        Declared in an APP1 EXIF segment: ColorSpace = sRGB, or ColorSpace =
+        uncalibrated with Gamma = 1.0 for linear (see
+        :func:`selvedge.maps.colorspace.exif_app1`); None writes no EXIF.
+    """
+    if image.dtype != np.uint8:
+        raise ValueError(f"JPEG needs uint8 samples, got {image.dtype}; convert first")
+    if image.ndim == 3 and image.shape[2] == 3:
+        image = cv2.cvtColor(image, cv2.COLOR_RGB2BGR)
+    elif image.ndim != 2:
+        raise ValueError(f"JPEG needs 1 or 3 channels, got shape {image.shape}")
+    ok, encoded = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
+    if not ok:
+        raise OSError(f"{path}: JPEG encoding failed")
+    Path(path).write_bytes(tag_jpeg(encoded.tobytes(), color_space))
 
 
 def write_tiff(path: Path, image: np.ndarray) -> None:

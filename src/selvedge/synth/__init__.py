@@ -78,6 +78,12 @@ def synthesize(
     pixel_size_mm: float = 0.05,
     seed: int = 0,
     metadata: Mapping | None = None,
+    vignetting: float = 0.0,
+    color_space: str = "linear",
+    image_format: str = "png",
+    dark_frame: bool = False,
+    calibration_shots: bool = False,
+    progress=None,
     overwrite: bool = False,
 ) -> Path:
     """Generate a ``kind`` surface, render it and write it as a capture folder.
@@ -90,9 +96,10 @@ def synthesize(
         One of :data:`KINDS`: jersey, rib, plain, twill, satin, basket.
     size : (H, W)
         Image size in pixels.
-    lights : array_like (K, 3) or int, optional
-        Directions toward the lights, or a count for :func:`default_lights`;
-        default 8 lights every 45° of tilt at 45° slant.
+    lights : array_like (K, 3), NearLights or int, optional
+        Directions toward the lights, near point lights (positions in mm),
+        or a count for :func:`default_lights`; default 8 lights every 45° of
+        tilt at 45° slant.
     specular, shininess, ambient, cast_shadows, noise
         Rendering options, see :func:`render` (noise is drawn from ``seed``).
     colours : optional
@@ -108,6 +115,18 @@ def synthesize(
         Surface variation and image noise.
     metadata : mapping, optional
         Extra or replacement ``[metadata]`` entries.
+    vignetting : float
+        The lens's exposure fall-off (fraction lost in the corners).
+    color_space, image_format, dark_frame
+        How the photographs are encoded and whether a dark frame is written
+        (see :func:`write_capture_folder`).
+    calibration_shots : bool
+        Also photograph two chrome spheres, a matte sphere and a white card
+        under the same lights into ``calibration/`` (the rig's calibration
+        shoot), and let capture.toml take its lights from ``calib.toml``,
+        which ``selvedge calibrate`` makes from them.
+    progress : callable(stage, done, total), optional
+        Called as images are rendered and written.
 
     Returns
     -------
@@ -126,7 +145,24 @@ def synthesize(
         "cast_shadows": bool(cast_shadows),
         "noise": float(noise),
         "seed": int(seed),
+        "vignetting": float(vignetting),
     }
+    extras = None
+    if calibration_shots:
+        from selvedge.synth.spheres import write_calibration_shots
+
+        rows, cols = size
+        radius = max(8, min(rows, cols) // 8)
+        spheres = [(cols * 0.25, rows * 0.5, radius), (cols * 0.75, rows * 0.5, radius)]
+
+        def extras(folder: Path) -> None:
+            write_calibration_shots(
+                folder / "calibration", lights, image_size=(cols, rows), pixel_size_mm=pixel_size_mm,
+                spheres=spheres, intensities=intensities, vignetting=vignetting,
+                bit_depth=8 if image_format != "png" else bit_depth, color_space=color_space,
+                noise=noise, seed=seed,
+            )
+
     return write_capture_folder(
         Path(out),
         surface,
@@ -136,5 +172,11 @@ def synthesize(
         metadata=metadata,
         intensities=intensities,
         render_options=options,
+        color_space=color_space,
+        image_format=image_format,
+        dark_frame=dark_frame,
+        calibration="calib.toml" if calibration_shots else None,
+        extras=extras,
+        progress=progress,
         overwrite=overwrite,
     )

@@ -23,16 +23,16 @@ import inspect
 import json
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
 
-from selvedge.capture.lights import direction_from_tilt_slant, tilt_slant_from_direction, validate_lights
+from selvedge.capture.lights import NearLights, direction_from_tilt_slant, tilt_slant_from_direction, validate_lights
 from selvedge.files import atomic_directory
 from selvedge.maps.encoding import encode_normals, linear_to_srgb, quantize, srgb_to_linear
-from selvedge.maps.io import write_png, write_tiff
-from selvedge.synth.render import RenderMasks, render
+from selvedge.maps.io import write_jpeg, write_png, write_tiff
+from selvedge.synth.render import RenderMasks, render, vignetting_gain
 from selvedge.synth.surfaces import Surface
 
 #: Default fibre content written to the metadata, per kind.
@@ -154,14 +154,21 @@ def capture_toml(
     intensities: np.ndarray | None = None,
     saturation: float | None = None,
     mask: str | None = None,
+    dark: str | None = None,
+    calibration: str | None = None,
 ) -> str:
     """The text of a ``capture.toml`` (format version 1) for these images and lights.
 
     Each image gets the tilt and slant of its light, as the shortest
-    decimals that reproduce the direction to 1e-12; ``intensities``
-    (scalar, (K,) or (K, 3)) adds an ``intensity`` per image.
+    decimals that reproduce the direction to 1e-12, or, for
+    :class:`NearLights`, its position in mm (with its LED axis and
+    anisotropy when they are not the defaults); ``intensities`` (scalar,
+    (K,) or (K, 3)) adds an ``intensity`` per image.  With ``calibration``
+    (a calibration file's name) the images name no light: the calibration
+    gives them.
     """
-    lights = np.asarray(lights, dtype=np.float64)
+    near = lights if isinstance(lights, NearLights) else None
+    lights = near.central_directions() if near is not None else np.asarray(lights, dtype=np.float64)
     intensities = _as_intensities(intensities, len(files))
     lines = [
         "# Selvedge capture",
@@ -173,6 +180,10 @@ def capture_toml(
         lines.append(f"mask = {_toml_string(mask)}")
     if saturation is not None:
         lines.append(f"saturation = {_toml_float(saturation)}")
+    if dark is not None:
+        lines.append(f"dark = {_toml_string(dark)}                 # ambient frame, lights off: subtracted")
+    if calibration is not None:
+        lines.append(f"calibration = {_toml_string(calibration)}   # lights from `selvedge calibrate`")
     lines.append("")
     if metadata:
         lines.append("[metadata]")
@@ -184,9 +195,20 @@ def capture_toml(
             lines.append(f"{_toml_key(key)} = {_toml_value(value)}")
         lines.append("")
     for k, name in enumerate(files):
-        tilt, slant = _tilt_slant_texts(lights[k])
-        lines += ["[[image]]", f"file = {_toml_string(name)}", f"tilt = {tilt}", f"slant = {slant}"]
-        if intensities is not None:
+        lines += ["[[image]]", f"file = {_toml_string(name)}"]
+        if calibration is not None:
+            pass
+        elif near is not None:
+            lines.append(f"position = {_toml_value([round(float(v), 9) + 0.0 for v in near.positions[k]])}   # mm")
+            default_axis = -near.positions[k] / np.linalg.norm(near.positions[k])
+            if not np.allclose(near.axes[k], default_axis, atol=1e-12):
+                lines.append(f"axis = {_toml_value([float(v) for v in near.axes[k]])}")
+            if near.anisotropy[k] > 0:
+                lines.append(f"anisotropy = {_toml_float(near.anisotropy[k])}")
+        else:
+            tilt, slant = _tilt_slant_texts(lights[k])
+            lines += [f"tilt = {tilt}", f"slant = {slant}"]
+        if intensities is not None and calibration is None:
             e = intensities[k]
             if np.all(e == e[0]):
                 lines.append(f"intensity = {_toml_float(e[0])}")
@@ -244,6 +266,33 @@ def _as_intensities(intensities, count: int) -> np.ndarray | None:
     return e
 
 
+def _image_format(image_format: str, bit_depth: int) -> tuple[str, int | None]:
+    """(file suffix, JPEG quality or None) from ``"png"``, ``"jpeg"`` or ``"jpeg:Q"``."""
+    kind, _, quality = str(image_format).partition(":")
+    if kind == "png" and not quality:
+        return "png", None
+    if kind in ("jpeg", "jpg"):
+        if bit_depth != 8:
+            raise ValueError("JPEG holds 8-bit samples; pass bit_depth=8 with image_format='jpeg'")
+        value = int(quality) if quality.isdigit() else (92 if not quality else -1)
+        if not 1 <= value <= 100:
+            raise ValueError(f"JPEG quality must be 1 to 100, got {quality!r}")
+        return "jpg", value
+    raise ValueError(f"image_format must be 'png', 'jpeg' or 'jpeg:QUALITY', got {image_format!r}")
+
+
+def _dark_frame(surface: Surface, options: Mapping) -> np.ndarray:
+    """What the camera sees with every light off: the ambient light, vignetted, with the noise."""
+    ambient = float(options.get("ambient", 0.0))
+    frame = np.float32(ambient) * surface.albedo.astype(np.float32)
+    if options.get("vignetting"):
+        frame = frame * vignetting_gain(surface.shape, float(options["vignetting"]))[..., None]
+    if options.get("noise"):
+        rng = np.random.default_rng(int(options.get("seed", 0)) + 7919)
+        frame = frame + rng.standard_normal(frame.shape, dtype=np.float32) * np.float32(options["noise"])
+    return frame
+
+
 def write_capture_folder(
     out: Path,
     surface: Surface,
@@ -258,6 +307,11 @@ def write_capture_folder(
     masks: RenderMasks | None = None,
     color_space: str = "linear",
     saturation: float | None = None,
+    image_format: str = "png",
+    dark_frame: bool = False,
+    calibration: str | None = None,
+    extras: Callable[[Path], None] | None = None,
+    progress: Callable[[str, int, int], None] | None = None,
     overwrite: bool = False,
 ) -> Path:
     """Write ``surface`` seen under ``lights`` as a capture folder with ground truth.
@@ -268,9 +322,10 @@ def write_capture_folder(
         The folder to create (atomically).  An existing non-empty folder is
         an error unless ``overwrite``.
     surface : Surface
-    lights : array_like (K, 3)
+    lights : array_like (K, 3) or NearLights
         Directions toward the lights (validated like a real capture's:
-        at least 3, above the surface, not coplanar).
+        at least 3, above the surface, not coplanar), or near point lights
+        (positions in mm, written as ``position`` per image).
     images : ndarray (K, H, W, 3), optional
         Linear renders of the surface.  Default: :func:`render` with
         ``render_options`` (and ``intensities``), inside the atomic write.
@@ -294,6 +349,20 @@ def write_capture_folder(
         How the PNG values encode light; "srgb" applies the sRGB curve.
     saturation : float, optional
         Written to ``capture.toml`` as the fraction of full scale counted as clipped.
+    image_format : "png" or "jpeg" (or "jpeg:Q", quality Q, default 92)
+        How the photographs are written: 8/16-bit PNG, or 8-bit JPEG (lossy,
+        as a camera writes it), each tagged with its colour space.
+    dark_frame : bool
+        Also write ``dark.png``, the frame with every light off (the render's
+        ambient term, vignetted), and reference it as ``dark``.
+    calibration : str, optional
+        Name a calibration file for the lights instead of writing them
+        (made from calibration shots with ``selvedge calibrate``); the true
+        lights stay in ``truth/truth.json``.
+    extras : callable(folder), optional
+        Writes more into the folder before it appears (e.g. calibration shots).
+    progress : callable(stage, done, total), optional
+        Called as images are rendered ("render") and written ("write").
     overwrite : bool
 
     Returns
@@ -308,8 +377,10 @@ def write_capture_folder(
         raise ValueError(f"color_space must be 'linear' or 'srgb', got {color_space!r}")
     if not (math.isfinite(pixel_size_mm) and pixel_size_mm > 0):
         raise ValueError(f"pixel_size_mm must be positive, got {pixel_size_mm}")
-    L = validate_lights(np.asarray(lights, dtype=np.float64))
+    near = lights if isinstance(lights, NearLights) else None
+    L = validate_lights(near.central_directions() if near is not None else np.asarray(lights, dtype=np.float64))
     count = L.shape[0]
+    suffix, jpeg_quality = _image_format(image_format, bit_depth)
     rows, cols = surface.shape
     E = _as_intensities(intensities, count)
     options = dict(render_options or {})
@@ -321,7 +392,7 @@ def write_capture_folder(
         if images.shape != (count, rows, cols, 3):
             raise ValueError(f"images must have shape {(count, rows, cols, 3)}, got {images.shape}")
 
-    files = [f"img_{k:02d}.png" for k in range(count)]
+    files = [f"img_{k:02d}.{suffix}" for k in range(count)]
     meta = _default_metadata(surface, pixel_size_mm)
     if metadata:
         meta.update(metadata)
@@ -332,16 +403,30 @@ def write_capture_folder(
     effective = {**RENDER_DEFAULTS, **options}
     with atomic_directory(out, overwrite=overwrite) as staging:
         if rendered:
-            images, masks = render(surface, L, intensities=E, return_masks=True, **options)
+            images, masks = render(
+                surface, near if near is not None else L, intensities=E, return_masks=True,
+                pixel_size_mm=pixel_size_mm, progress=progress, **options,
+            )
+
+        def save(name: str, linear: np.ndarray) -> None:
+            values = linear_to_srgb(linear) if color_space == "srgb" else linear
+            if jpeg_quality is not None:
+                write_jpeg(staging / name, quantize(values, np.uint8), quality=jpeg_quality, color_space=color_space)
+            else:
+                write_png(staging / name, quantize(values, dtype), compression=PNG_COMPRESSION, color_space=color_space)
+
         for k, name in enumerate(files):
-            values = images[k]
-            if color_space == "srgb":
-                values = linear_to_srgb(values)
-            write_png(staging / name, quantize(values, dtype), compression=PNG_COMPRESSION)
+            save(name, images[k])
+            if progress is not None:
+                progress("write", k + 1, count)
+        dark = None
+        if dark_frame:
+            dark = f"dark.{suffix}"
+            save(dark, _dark_frame(surface, options))
         (staging / "capture.toml").write_text(
             capture_toml(
-                files, L, pixel_size_mm=pixel_size_mm, color_space=color_space, metadata=meta,
-                intensities=E, saturation=saturation,
+                files, near if near is not None else L, pixel_size_mm=pixel_size_mm, color_space=color_space,
+                metadata=meta, intensities=E, saturation=saturation, dark=dark, calibration=calibration,
             ),
             encoding="utf-8",
         )
@@ -392,13 +477,17 @@ def write_capture_folder(
                     "height (periodic continuation at the border)"
                 ),
                 "albedo": "linear RGB",
-                "images": f"{bit_depth}-bit PNG, {color_space}, clipped to [0, 1]",
+                "images": (f"8-bit JPEG (quality {jpeg_quality})" if jpeg_quality else f"{bit_depth}-bit PNG")
+                + f", {color_space}, clipped to [0, 1]",
+                "positions": "mm, capture frame: origin at the image centre on the swatch plane z = 0",
                 "yarn_id": "woven: warp k -> k, weft k -> n_warp + k; knit: 0/1 stitch legs, 2 purl loop; -1 gap",
             },
             "lights": [
                 {
                     "file": files[k],
                     "direction": L[k].tolist(),
+                    "position_mm": None if near is None else near.positions[k].tolist(),
+                    "anisotropy": None if near is None else float(near.anisotropy[k]),
                     "tilt": float(tilt[k]),
                     "slant": float(slant[k]),
                     "intensity": None if E is None else E[k].tolist(),
@@ -418,7 +507,9 @@ def write_capture_folder(
                 "rendered_by_writer": rendered,
                 **{k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in effective.items()},
             },
-            "files": {"images": files, "truth": truth_files + shadow_files},
+            "files": {"images": files, "dark": dark, "truth": truth_files + shadow_files},
         }
         (truth / "truth.json").write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+        if extras is not None:
+            extras(staging)
     return out

@@ -2,12 +2,15 @@
 
 Per light k with unit direction l (toward the light) and intensity e::
 
-    i = e · [ρ · max(0, l·n) + s · max(0, n·h)^m · [l·n > 0]] · v  +  a · ρ  +  noise
+    i = g · (e · f · [ρ · max(0, l·n) + s · max(0, n·h)^m · [l·n > 0]] · v  +  a · ρ)  +  noise
 
 ρ the linear albedo, n the ground-truth normal (exactly ``surface.normal``),
 h = normalise(l + (0, 0, 1)) the Blinn-Phong half vector for an orthographic
 camera on +z, s the white specular weight, m the shininess, v ∈ {0, 1}
-visibility from cast shadows and a the ambient term.  With the defaults
+visibility from cast shadows and a the ambient term.  For near lights, l, h
+and the falloff f (inverse square and LED emission, 1 at the frame's centre)
+are per pixel; otherwise f = 1.  g is the lens's vignetting (1 without).
+With the defaults
 (no specular, no ambient, no shadows, no noise) the result is exactly
 ``ρ · max(0, l·n)`` computed in float32.  Values are not clipped here.
 """
@@ -20,7 +23,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from selvedge.capture.lights import direction_from_tilt_slant
+from selvedge.capture.lights import NearLights, direction_from_tilt_slant, pixel_points
 from selvedge.synth.surfaces import Surface
 
 
@@ -66,6 +69,24 @@ def _intensities(intensities, count: int) -> np.ndarray:
     if not np.all(np.isfinite(e)) or np.any(e < 0):
         raise ValueError("intensities must be finite and non-negative")
     return e.astype(np.float32)
+
+
+def vignetting_gain(shape: tuple[int, int], strength: float) -> np.ndarray:
+    """A lens's radial fall-off of exposure, (H, W) float32, 1 at the centre.
+
+    ``v(r) = 1 - strength * (r / r_corner)²`` with r the distance from the
+    image centre in pixels, so ``strength`` is the fraction of light lost in
+    the corners (0: none).  The same for every image of a capture: the
+    camera's, not the lights'.
+    """
+    if not 0.0 <= strength < 1.0:
+        raise ValueError(f"vignetting strength is the fraction lost in the corners, in [0, 1); got {strength}")
+    rows, cols = shape
+    y = np.arange(rows, dtype=np.float32) - np.float32((rows - 1) / 2)
+    x = np.arange(cols, dtype=np.float32) - np.float32((cols - 1) / 2)
+    corner2 = np.float32(max(((rows - 1) / 2) ** 2 + ((cols - 1) / 2) ** 2, 1e-12))
+    r2 = y[:, None] ** 2 + x[None, :] ** 2
+    return (1.0 - np.float32(strength) * r2 / corner2).astype(np.float32)
 
 
 def cast_shadow_mask(
@@ -119,17 +140,28 @@ def render(
     noise: float = 0.0,
     seed: int = 0,
     wrap: bool | None = None,
+    pixel_size_mm: float | None = None,
+    vignetting: float = 0.0,
     return_masks: bool = False,
+    progress=None,
 ):
     """Images (K, H, W, 3) float32, linear, of ``surface`` under each light.
+
+    Distant lights give every pixel the same direction; near lights
+    (:class:`~selvedge.capture.lights.NearLights`) give each pixel its own
+    direction toward the light and the light's inverse-square and LED
+    emission falloff, from the pixel's 3D point (its place on the swatch
+    plane and its height), so the images are those of a real rig with LEDs
+    a few tens of centimetres away.
 
     Parameters
     ----------
     surface : Surface, or (normals, albedo) or (normals, albedo, height)
         Normals (H, W, 3) unit, albedo (H, W, 3) or (H, W) linear; height
         (H, W) pixels is needed for ``cast_shadows``.
-    lights : array_like (K, 3)
-        Directions toward the lights (normalised here).
+    lights : array_like (K, 3) or NearLights
+        Directions toward distant lights (normalised here), or near point
+        lights at positions in mm (then ``pixel_size_mm`` is needed).
     intensities : scalar, (K,) or (K, 3), optional
         Light intensities (RGB per light for (K, 3)); default 1.
     ambient : float
@@ -149,8 +181,16 @@ def render(
         (:meth:`Surface.tile_px`) and tiled (fast, exactly periodic) unless
         ``wrap=False`` (then the image's edges are extended).  Raw arrays
         default to False.
+    pixel_size_mm : float, optional
+        Size of a pixel on the swatch, mm: places pixels in the capture frame
+        for near lights (heights in pixels are scaled by it too).
+    vignetting : float
+        The lens's exposure fall-off, the fraction lost in the image corners
+        (:func:`vignetting_gain`); applied to every image, ambient included.
     return_masks : bool
         Also return a :class:`RenderMasks`.
+    progress : callable(stage, done, total), optional
+        Called with ``("render", k, K)`` as each image is done.
 
     Returns
     -------
@@ -185,7 +225,15 @@ def render(
     if specular < 0 or ambient < 0 or noise < 0 or shininess <= 0:
         raise ValueError("specular, ambient and noise must be >= 0 and shininess > 0")
 
-    L = _unit_lights(lights)
+    near = lights if isinstance(lights, NearLights) else None
+    if near is not None:
+        if pixel_size_mm is None or not pixel_size_mm > 0:
+            raise ValueError("near lights need pixel_size_mm > 0 to place the pixels in mm")
+        L = near.central_directions()
+        relief_mm = None if height is None else np.asarray(height, np.float64) * pixel_size_mm
+        points = pixel_points(slice(None), slice(None), (rows, cols), pixel_size_mm, height_mm=relief_mm)
+    else:
+        L = _unit_lights(lights)
     count = L.shape[0]
     E = _intensities(intensities, count)
     images = np.empty((count, rows, cols, 3), np.float32)
@@ -198,8 +246,15 @@ def render(
     # Below this n·h the highlight is < 1e-30: zero it rather than compute
     # float32 denormals (slow) from the power.
     spec_floor = np.float32(1e-30 ** (1.0 / shininess))
+    vignette = vignetting_gain((rows, cols), vignetting)[..., None] if vignetting > 0 else None
     for k in range(count):
-        ndotl = (flat @ L[k].astype(np.float32)).reshape(rows, cols)
+        falloff = None
+        if near is None:
+            ndotl = (flat @ L[k].astype(np.float32)).reshape(rows, cols)
+        else:
+            directions, falloff = near.light(k).field(points)
+            directions, falloff = directions[0], falloff[0].reshape(rows, cols, 1)
+            ndotl = np.einsum("nc,nc->n", flat, directions).reshape(rows, cols)
         shade = np.maximum(ndotl, np.float32(0.0))
         if return_masks:
             attached[k] = ndotl <= 0
@@ -218,9 +273,14 @@ def render(
         image = images[k]
         np.multiply(albedo, shade[..., None], out=image)
         if specular > 0:
-            half = L[k] + np.array([0.0, 0.0, 1.0])
-            half = (half / np.linalg.norm(half)).astype(np.float32)
-            ndoth = (flat @ half).reshape(rows, cols)
+            if near is None:
+                half = L[k] + np.array([0.0, 0.0, 1.0])
+                half = (half / np.linalg.norm(half)).astype(np.float32)
+                ndoth = (flat @ half).reshape(rows, cols)
+            else:
+                half = directions + np.float32([0.0, 0.0, 1.0])
+                half /= np.linalg.norm(half, axis=1, keepdims=True)
+                ndoth = np.einsum("nc,nc->n", flat, half).reshape(rows, cols)
             dark = (ndoth <= spec_floor) | (shade <= 0)  # no highlight facing away or in a cast shadow
             np.maximum(ndoth, spec_floor, out=ndoth)
             spec = np.power(ndoth, np.float32(shininess))
@@ -231,12 +291,18 @@ def render(
                 spec_terms[k] = spec
         if not np.all(E[k] == 1.0):
             image *= E[k]
+        if falloff is not None:
+            image *= falloff
         if ambient > 0:
             image += np.float32(ambient) * albedo
+        if vignette is not None:
+            image *= vignette
         if rng is not None:
             rng.standard_normal(out=buffer, dtype=np.float32)
             buffer *= np.float32(noise)
             image += buffer
+        if progress is not None:
+            progress("render", k + 1, count)
     if return_masks:
         return images, RenderMasks(attached=attached, cast=cast, specular=spec_terms)
     return images
