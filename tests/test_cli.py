@@ -291,3 +291,48 @@ def test_export_and_import(tmp_path):
     assert_user_error(run("import", tmp_path / "rib.glb", "--catalogue", other), "not a zip")
     assert_user_error(run("import", tmp_path / "missing.zip", "--catalogue", other), "not found")
     assert not (tmp_path / "x.zip").exists()
+
+
+def test_synth_near_leds_then_capture_with_flatten_and_colour_space(tmp_path):
+    """A rig of near LEDs as `selvedge synth` writes it, captured treated as distant and flattened."""
+    import json
+    import re
+
+    folder = tmp_path / "leds"
+    result = run("synth", folder, "--kind", "plain", "--size", "96", "--pixel-size", "0.5", "--near-lights", "120",
+                 "--led-anisotropy", "1", "--vignetting", "0.2", "--bit-depth", "8", "--color-space", "srgb",
+                 "--format", "jpeg:95", "--ambient", "0.05", "--dark-frame")
+    assert result.returncode == 0, result.stderr
+    toml = (folder / "capture.toml").read_text()
+    assert toml.count("position = ") == 8 and "anisotropy = 1.0" in toml and 'dark = "dark.jpg"' in toml
+    assert sorted(p.name for p in folder.glob("img_*.jpg")) == [f"img_{k:02d}.jpg" for k in range(8)]
+    (folder / "capture.toml").write_text(re.sub(r"^position = (\[.*?\]).*$", r"direction = \1", toml, flags=re.M)
+                                         .replace("anisotropy = 1.0", ""))
+    out = tmp_path / "maps"
+    result = run("capture", folder, "-o", out, "--flatten", "2", "--color-space", "auto")
+    assert result.returncode == 0, result.stderr
+    record = json.loads((out / "capture.json").read_text())
+    assert record["input"]["color_space"] == "srgb" and record["input"]["dark"] == "dark.jpg"
+    assert record["flatten"]["degree"] == 2 and record["flatten"]["removed_bowl_px"] > 1.0
+
+
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (("--near-lights", "-5"), "--near-lights"),
+        (("--bit-depth", "12"), "--bit-depth"),
+        (("--format", "gif"), "image_format"),
+        (("--vignetting", "1.5"), "vignetting"),
+    ],
+)
+def test_synth_rig_options_are_checked(tmp_path, args, fragment):
+    result = run("synth", tmp_path / "s", "--size", "32", *args)
+    assert_user_error(result, fragment)
+    assert not (tmp_path / "s").exists()
+
+
+@pytest.mark.parametrize(
+    "args, fragment", [(("--color-space", "adobe"), "color space"), (("--flatten", "7"), "flatten")]
+)
+def test_capture_rig_options_are_checked(tmp_path, args, fragment):
+    expect_capture_error(tmp_path, small_capture(tmp_path / "cap"), fragment, *args)

@@ -46,7 +46,10 @@ DatabaseOption = Annotated[
 console = Console(stderr=True, soft_wrap=True)
 out = Console(soft_wrap=True, highlight=False)
 
-STAGES = {"decode": "Decoding images", "solve": "Solving normals", "integrate": "Integrating height", "write": "Writing maps"}
+STAGES = {
+    "decode": "Decoding images", "solve": "Solving normals",
+    "integrate": "Integrating height", "write": "Writing maps", "render": "Rendering images",
+}
 
 
 class _RichProgress:
@@ -60,6 +63,13 @@ class _RichProgress:
         if stage not in self.tasks:
             self.tasks[stage] = self.progress.add_task(STAGES.get(stage, stage), total=total)
         self.progress.update(self.tasks[stage], completed=done, total=total)
+
+
+class _SynthProgress(_RichProgress):
+    """Rendering and writing photographs: 'write' here is images, not maps."""
+
+    def __call__(self, stage: str, done: int, total: int) -> None:
+        super().__call__("Writing images" if stage == "write" else stage, done, total)
 
 
 def _progress_bar() -> Progress:
@@ -91,6 +101,16 @@ def capture(
         Optional[str], typer.Option(help="Height integration: fc, dct or masked (default masked with a mask, else dct).")
     ] = None,
     max_pixels: Annotated[int, typer.Option(help="Refuse images with more pixels than this.")] = 100_000_000,
+    color_space: Annotated[
+        Optional[str],
+        typer.Option(help="How pixel values encode light: auto (the files' own tags), linear or srgb; "
+                     "over the capture's color_space."),
+    ] = None,
+    flatten: Annotated[
+        Optional[int],
+        typer.Option(help="Remove the best-fit surface of this degree (2: a bowl) from the height, for swatches "
+                     "that lay flat; 0 turns off the capture's own flatten. A correction, not a calibration."),
+    ] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace an existing output folder.")] = False,
 ) -> None:
     """Recover albedo, normal and height maps from photographs under known lights."""
@@ -107,6 +127,9 @@ def capture(
             max_pixels=max_pixels,
             overwrite=overwrite,
             progress=_RichProgress(bar),
+            color_space=color_space,
+            flatten=flatten,
+            outside_files=True,
         )
     for warning in result.warnings:
         console.print(f"[yellow]warning:[/] {warning}", markup=True, highlight=False)
@@ -270,30 +293,73 @@ def synth(
     noise: Annotated[float, typer.Option(help="Gaussian noise, fraction of full scale.")] = 0.0,
     colours: Annotated[Optional[str], typer.Option(help="Yarn colours, comma-separated sRGB hex (e.g. 1f3a5f,c8b273).")] = None,
     seed: Annotated[int, typer.Option(help="Random seed.")] = 0,
+    pixel_size: Annotated[float, typer.Option(help="Size of a pixel on the swatch, mm.")] = 0.05,
+    near_lights: Annotated[
+        Optional[float],
+        typer.Option(help="Near LEDs at this distance (mm) from the swatch centre, in the same directions, "
+                     "with inverse-square falloff; default distant lights."),
+    ] = None,
+    led_anisotropy: Annotated[float, typer.Option(help="LED emission cos power (0: isotropic); near lights only.")] = 0.0,
+    vignetting: Annotated[float, typer.Option(help="Lens vignetting: fraction of light lost in the corners.")] = 0.0,
+    ambient: Annotated[float, typer.Option(help="Ambient light (fraction of a light's), in every image.")] = 0.0,
+    dark_frame: Annotated[bool, typer.Option(help="Also write the frame with the lights off (dark.png).")] = False,
+    bit_depth: Annotated[int, typer.Option(help="Bits per sample of the photographs: 8 or 16.")] = 16,
+    color_space: Annotated[str, typer.Option(help="Encoding of the photographs: linear or srgb (tagged in the files).")] = "linear",
+    image_format: Annotated[str, typer.Option("--format", help="png, or jpeg / jpeg:QUALITY (8-bit, lossy).")] = "png",
+    calibration_shots: Annotated[
+        bool, typer.Option(help="Also shoot chrome and matte spheres and a white card under the same lights "
+                           "(calibration/), for selvedge calibrate; capture.toml then reads calib.toml.")
+    ] = False,
     overwrite: Annotated[bool, typer.Option(help="Replace an existing folder.")] = False,
 ) -> None:
     """Synthesise a textile capture folder with ground truth (for demos and tests)."""
+    from selvedge.capture.lights import NearLights
     from selvedge.synth import KINDS, default_lights, synthesize
 
     if kind not in KINDS:
         fail(f"unknown kind {kind!r}; use one of {', '.join(KINDS)}")
     if not 16 <= size <= 8192:
         fail(f"--size {size} is out of range; use 16 to 8192 pixels")
+    if bit_depth not in (8, 16):
+        fail(f"--bit-depth {bit_depth}: use 8 or 16")
+    if image_format.startswith("jp") and bit_depth != 8:
+        bit_depth = 8  # JPEG holds 8 bits: the only depth it can be
     directions = _read_lights_file(lights_file)[0] if lights_file is not None else default_lights(lights, slant=slant)
-    with console.status(f"Synthesising a {size}x{size} {kind} under {len(directions)} lights"):
+    rig = directions
+    if near_lights is not None:
+        if not near_lights > 0:
+            fail(f"--near-lights {near_lights:g}: give the LEDs' distance from the swatch centre in mm, > 0")
+        unit = directions / np.linalg.norm(directions, axis=1, keepdims=True)
+        rig = NearLights(unit * near_lights, anisotropy=np.full(len(unit), led_anisotropy))
+    with _progress_bar() as bar:
         path = synthesize(
             output,
             kind=kind,
             size=(size, size),
-            lights=directions,
+            lights=rig,
             specular=specular,
             cast_shadows=shadows,
             noise=noise,
+            ambient=ambient,
             colours=colours.split(",") if colours else None,
             seed=seed,
+            pixel_size_mm=pixel_size,
+            bit_depth=bit_depth,
+            vignetting=vignetting,
+            color_space=color_space,
+            image_format=image_format,
+            dark_frame=dark_frame,
+            calibration_shots=calibration_shots,
+            progress=_SynthProgress(bar),
             overwrite=overwrite,
         )
     out.print(f"synthetic {kind} capture: {path}")
+    if calibration_shots:
+        extra = f" --pixel-size {pixel_size:g}"
+        out.print("calibrate, then capture:")
+        out.print(f"  selvedge calibrate {path / 'calibration' / 'chrome'} --card {path / 'calibration' / 'card'}"
+                  f"{extra} -o {path / 'calib.toml'}")
+        out.print(f"  selvedge capture {path} -o {path}-maps")
 
 
 #: The demo catalogue: (kind, yarn colours, name, fibres, weight g/m², supplier, tags).
@@ -411,7 +477,8 @@ def ingest(
             task = bar.add_task("Ingesting", total=len(folders))
             for folder in folders:
                 result = ingest_capture(
-                    store, folder, name=name, metadata=metadata, pixel_size_mm=pixel_size, method=method
+                    store, folder, name=name, metadata=metadata, pixel_size_mm=pixel_size, method=method,
+                    outside_files=True,
                 )
                 if result.created:
                     added += 1
@@ -514,6 +581,111 @@ def token_create(
     finally:
         store.close()
     out.print(token)
+
+
+def _parse_sphere(text: str) -> tuple[float, float, float]:
+    parts = [p.strip() for p in text.split(",")]
+    try:
+        cx, cy, r = (float(p) for p in parts)
+    except ValueError:
+        fail(f"--sphere {text!r} is not cx,cy,r; give the circle in pixels, e.g. --sphere 1520,980,210")
+    if not (np.isfinite([cx, cy, r]).all() and r > 0):
+        fail(f"--sphere {text!r}: the radius must be positive and every number finite")
+    return cx, cy, r
+
+
+@app.command()
+def calibrate(
+    chrome: Annotated[
+        list[Path],
+        typer.Argument(metavar="CHROME...", help="Chrome-sphere photographs: a folder (name order = light order) or the files in light order."),
+    ],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Calibration file to write (.toml); report and flat fields go beside it.")],
+    sphere: Annotated[
+        Optional[list[str]], typer.Option("--sphere", help="A chrome sphere's circle cx,cy,r in pixels (repeatable); default: found automatically.")
+    ] = None,
+    sphere_mask: Annotated[Optional[Path], typer.Option(help="Mask image, non-zero on the chrome spheres.")] = None,
+    second: Annotated[
+        Optional[Path], typer.Option(help="Folder of the same lights with the sphere(s) moved: more rays for positions.")
+    ] = None,
+    matte: Annotated[Optional[Path], typer.Option(help="Folder of matte-sphere photographs: relative RGB intensities.")] = None,
+    card: Annotated[
+        Optional[Path], typer.Option(help="Folder of white-card photographs: intensities and flat fields.")
+    ] = None,
+    pixel_size: Annotated[
+        Optional[float], typer.Option("--pixel-size", help="Pixel size on the swatch plane, mm (needed for positions).")
+    ] = None,
+    camera_distance: Annotated[
+        Optional[float], typer.Option("--camera-distance", help="Camera height above the swatch, mm (default orthographic).")
+    ] = None,
+    sphere_z: Annotated[
+        Optional[float], typer.Option("--sphere-z", help="Height of the sphere centres, mm (default: resting on the swatch).")
+    ] = None,
+    color_space: Annotated[
+        Optional[str],
+        typer.Option(help="srgb, linear or auto (default auto: the files' tags, else srgb for 8-bit, linear for 16-bit/float)."),
+    ] = None,
+    max_pixels: Annotated[int, typer.Option(help="Refuse images with more pixels than this.")] = 100_000_000,
+    overwrite: Annotated[bool, typer.Option(help="Replace an existing calibration file, report and flat fields.")] = False,
+) -> None:
+    """Calibrate the lights from chrome-sphere photographs (and a matte sphere or white card)."""
+    from selvedge.capture.calibfile import run_calibration
+    from selvedge.capture.lights import tilt_slant_from_direction
+
+    if color_space is not None and color_space not in ("srgb", "linear", "auto"):
+        fail(f"--color-space {color_space!r}: use srgb, linear or auto")
+    if len(chrome) == 1:
+        source = chrome[0]
+    elif any(p.is_dir() for p in chrome):
+        fail("give one folder of chrome photographs or a list of files, not several folders")
+    else:
+        source = list(chrome)
+    circles = [_parse_sphere(s) for s in sphere] if sphere else None
+    with _progress_bar() as bar:
+        result = run_calibration(
+            source,
+            output,
+            spheres=circles,
+            sphere_mask=sphere_mask,
+            second=second,
+            matte=matte,
+            card=card,
+            pixel_size_mm=pixel_size,
+            camera_distance_mm=camera_distance,
+            sphere_z_mm=sphere_z,
+            color_space=color_space,
+            max_pixels=max_pixels,
+            overwrite=overwrite,
+            progress=_RichProgress(bar),
+        )
+    for warning in result.warnings:
+        console.print(f"[yellow]warning:[/] {warning}", markup=True, highlight=False)
+    for light in result.lights:
+        for warning in light.warnings:
+            console.print(f"[yellow]warning:[/] {light.name}: {warning}", markup=True, highlight=False)
+    calib = result.calibration
+    tilts, slants = tilt_slant_from_direction(calib.directions)
+    table = Table(title=None, box=None, pad_edge=False)
+    for column in ("light", "tilt", "slant", "confidence") + (("position mm", "miss mm") if calib.near is not None else ()) + (
+        ("intensity",) if calib.intensities is not None else ()
+    ):
+        table.add_column(column, justify="left" if column == "light" else "right", no_wrap=True)
+    for k, name in enumerate(calib.names):
+        row = [name, f"{round(float(tilts[k]), 1) % 360:.1f}°", f"{slants[k]:.1f}°", f"{calib.confidence[k]:.2f}"]
+        if calib.near is not None:
+            row += [" ".join(f"{round(float(v), 1) + 0.0:.1f}" for v in calib.near.positions[k]), f"{calib.miss_mm[k]:.3f}"]
+        if calib.intensities is not None:
+            row.append(" ".join(f"{v:.3f}" for v in calib.intensities[k]))
+        table.add_row(*row)
+    # One row per light, even in a log or a narrow pipe.
+    Console(soft_wrap=True, highlight=False, width=max(out.width, 110)).print(table)
+    kind = "near lights (positions)" if calib.near is not None else "distant lights (directions)"
+    out.print(
+        f"{len(calib.names)} {kind} from {len(result.spheres)} sphere image(s), {calib.image_size[0]}x"
+        f"{calib.image_size[1]}, {result.elapsed_s:.2f} s"
+    )
+    out.print(f"calibration: {result.path}")
+    out.print(f"report:      {result.report}")
 
 
 def _angular_error_against_truth(capture_folder: Path, maps: Path) -> float | None:

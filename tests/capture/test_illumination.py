@@ -58,16 +58,3 @@ def test_distant_lights_without_flat_field_keep_the_shared_fast_path():
     assert model.uniform
     directions, divisor = model.tile(0, 2, None)
     assert directions is lights and divisor is None
-
-
-def test_raised_points_move_under_a_perspective_camera():
-    H, W = 10, 10
-    near = NearLights(default_lights(4, 45.0) * 100.0)
-    flat = Illumination(near.central_directions(), (H, W), near=near, pixel_size_mm=1.0, camera_distance_mm=500.0)
-    raised = flat.with_height(np.full((H, W), 5.0))
-    d0, _ = flat.tile(0, 1, None)
-    d1, _ = raised.tile(0, 1, None)
-    assert not np.allclose(d0, d1)
-    points = pixel_points(slice(0, 1), slice(None), (H, W), 1.0, height_mm=np.full(W, 5.0))
-    points[:, :2] *= 1 - 5.0 / 500.0
-    np.testing.assert_allclose(d1, near.field(points)[0], atol=1e-6)

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -242,6 +242,12 @@ def _resolve_lights(lights: list[_ImageLight], calibration: Any, names: list[str
             near = calibration.near
             positions.append(None if near is None else near.positions[k])
             directions.append(calibration.directions[k])
+            if near is not None:  # the calibration's LED beam, unless the image gives its own
+                light = replace(
+                    light,
+                    axis=light.axis if light.axis is not None else near.axes[k],
+                    anisotropy=light.anisotropy if light.anisotropy is not None else float(near.anisotropy[k]),
+                )
         else:
             raise InputError(
                 f"{source}: image {names[i]} has no light; give tilt and slant (degrees), direction = [x, y, z], "

@@ -98,13 +98,7 @@ class Illumination:
     near : NearLights, optional
         Near point lights; then ``pixel_size_mm`` places the pixels.
     pixel_size_mm : float, optional
-    camera_distance_mm : float, optional
-        A perspective camera on the z axis at this height; None: orthographic.
-        Only moves raised points toward the axis (their place on the plane
-        is where the camera sees them).
-    height_mm : ndarray, shape (H, W), optional
-        The surface's height above the swatch plane, for near lights (the
-        second pass of a near-light solve).
+        Places the pixels on the swatch plane (z = 0) for near lights.
     """
 
     directions: np.ndarray
@@ -113,8 +107,6 @@ class Illumination:
     flat_field: FlatField | None = None
     near: NearLights | None = None
     pixel_size_mm: float | None = None
-    camera_distance_mm: float | None = None
-    height_mm: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.near is not None and not (self.pixel_size_mm or 0) > 0:
@@ -124,13 +116,6 @@ class Illumination:
     def uniform(self) -> bool:
         """True when every pixel sees the same directions and intensities (the solver's fast path)."""
         return self.near is None and self.flat_field is None
-
-    def with_height(self, height_mm: np.ndarray) -> Illumination:
-        """The same lights, with the surface raised to ``height_mm`` (H, W) for near lights."""
-        return Illumination(
-            self.directions, self.shape, self.intensities, self.flat_field, self.near,
-            self.pixel_size_mm, self.camera_distance_mm, np.asarray(height_mm, np.float32),
-        )
 
     def tile(self, r0: int, r1: int, select: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
         """Directions and divisor for the pixels of rows ``r0:r1`` (``select``: flat indices kept).
@@ -156,10 +141,7 @@ class Illumination:
         if self.near is None:
             return self.directions, divisor
         rows, cols = np.divmod(np.arange(r0 * W, r1 * W) if select is None else select + r0 * W, W)
-        height = None if self.height_mm is None else self.height_mm[rows, cols]
-        points = pixel_points(rows, cols, self.shape, self.pixel_size_mm, height_mm=height)
-        if self.camera_distance_mm is not None and height is not None:
-            points[:, :2] *= (1.0 - points[:, 2:3] / self.camera_distance_mm)
+        points = pixel_points(rows, cols, self.shape, self.pixel_size_mm)
         lights, falloff = self.near.field(points)
         divisor = falloff[None] if divisor is None else divisor * falloff[None]
         return lights, divisor

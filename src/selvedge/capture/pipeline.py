@@ -150,7 +150,6 @@ def _solve_tiles(
     saturation: float,
     method: str,
     progress: Progress,
-    stage: str = "solve",
 ) -> dict[str, np.ndarray]:
     """Solve over row tiles of the stack; returns full-size per-pixel arrays.
 
@@ -214,7 +213,7 @@ def _solve_tiles(
     with threadpool_limits(limits=1, user_api="blas"), ThreadPoolExecutor(_workers()) as pool:
         for _ in pool.map(work, starts):
             done += 1
-            progress(stage, done, len(starts))
+            progress("solve", done, len(starts))
     return out
 
 
@@ -288,7 +287,6 @@ def _illumination(spec: CaptureSpec, lights: np.ndarray, height: int, width: int
         flat_field=flat,
         near=spec.near,
         pixel_size_mm=spec.pixel_size_mm,
-        camera_distance_mm=spec.camera_distance_mm,
     )
 
 
@@ -410,29 +408,25 @@ def _load_dark(job: CaptureJob, stack: np.ndarray) -> np.ndarray | None:
 def _solve(job: CaptureJob, stack: np.ndarray, dark: np.ndarray | None) -> tuple[dict, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Solve the normals and integrate them: (solved arrays, normals, height, p, q).
 
-    Near lights are solved twice: first with the swatch on its plane, then
-    with each pixel raised to the height the first solve integrated to, so
-    the directions and falloff are those of the surface's own points.
+    Near lights are evaluated at each pixel's point on the swatch plane: a
+    second pass at the integrated height was tried and changes a textile's
+    normals by under 0.02° at 300 mm (its relief is a millimetre or two),
+    while any bend in the first pass's height would feed back into the lights.
     """
     spec, mask = job.spec, job.mask
     saturation = spec.saturation if spec.saturation is not None else DEFAULT_SATURATION
-    illumination = job.illumination
-    passes = 2 if illumination.near is not None else 1
-    for step in range(passes):
-        solved = _solve_tiles(
-            stack, illumination, mask=mask, dark=dark, srgb=job.srgb, saturation=saturation,
-            method=job.method, progress=job.progress, stage="solve" if step == 0 else "refine",
-        )
-        region = mask if mask is not None else np.ones((job.height, job.width), bool)
-        normals = solved["normals"]
-        solved_px = region & np.isfinite(normals).all(axis=2)
-        normals[region & ~solved_px] = (0.0, 0.0, 1.0)
-        job.progress("integrate", 0, 1)
-        p, q = integration.gradients_from_normals(normals, mask=mask)
-        height_map = integration.integrate_gradients(p, q, method=job.integration_method, mask=mask)
-        job.progress("integrate", 1, 1)
-        if step + 1 < passes:
-            illumination = illumination.with_height(np.nan_to_num(height_map) * spec.pixel_size_mm)
+    solved = _solve_tiles(
+        stack, job.illumination, mask=mask, dark=dark, srgb=job.srgb, saturation=saturation,
+        method=job.method, progress=job.progress,
+    )
+    region = mask if mask is not None else np.ones((job.height, job.width), bool)
+    normals = solved["normals"]
+    solved_px = region & np.isfinite(normals).all(axis=2)
+    normals[region & ~solved_px] = (0.0, 0.0, 1.0)
+    job.progress("integrate", 0, 1)
+    p, q = integration.gradients_from_normals(normals, mask=mask)
+    height_map = integration.integrate_gradients(p, q, method=job.integration_method, mask=mask)
+    job.progress("integrate", 1, 1)
     solved["unsolved"] = region & ~solved_px
     return solved, normals, height_map, p, q
 

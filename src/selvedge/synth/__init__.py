@@ -160,7 +160,7 @@ def synthesize(
                 folder / "calibration", lights, image_size=(cols, rows), pixel_size_mm=pixel_size_mm,
                 spheres=spheres, intensities=intensities, vignetting=vignetting,
                 bit_depth=8 if image_format != "png" else bit_depth, color_space=color_space,
-                noise=noise, seed=seed,
+                file_format="png" if image_format == "png" else "jpeg", noise=noise, seed=seed,
             )
 
     return write_capture_folder(
