@@ -61,12 +61,15 @@ test: install
 	$(PY) -m pytest -n 2 -q || status=1; \
 	exit $$status
 
-# Benchmarks (not part of `make test`): the capture engine, the catalogue service, the 3D viewer, the exports,
-# the catalogue page.
+# Benchmarks (not part of `make test`): the capture engine, its solvers, light calibration and real-rig figures,
+# the catalogue service, the 3D viewer, the exports, the catalogue page.
 # Each exits non-zero when it misses a target or cannot run; all run, and the target fails if any did.
 bench: install
 	@status=0; \
 	$(PY) bench/run.py || status=1; \
+	$(PY) bench/solvers/run.py || status=1; \
+	$(PY) bench/calibration/run.py || status=1; \
+	$(PY) bench/rigs/run.py || status=1; \
 	$(PY) bench/catalogue/run.py || status=1; \
 	$(PY) bench/viewer/run.py || status=1; \
 	$(PY) bench/interchange/run.py || status=1; \

@@ -68,6 +68,10 @@ def as_distant(folder: Path) -> Path:
     return folder
 
 
+#: Figures the issue sets targets on, filled as the sections run.
+FIGURES: dict[str, float] = {}
+
+
 def near_rows(root: Path) -> list[str]:
     lights = NearLights(default_lights(8, 45.0) * LED_MM)
     options = dict(kind="plain", size=(SWATCH_PX, SWATCH_PX), lights=lights, pixel_size_mm=SWATCH_MM / SWATCH_PX,
@@ -82,6 +86,8 @@ def near_rows(root: Path) -> list[str]:
     ):
         out = root / f"maps-{len(rows)}"
         run_capture(folder, out, method="robust", **extra)
+        FIGURES.setdefault("bowl " + ("near" if folder is near else "distant"), bowl(out))
+        FIGURES.setdefault("error " + ("near" if folder is near else "distant"), normal_error(out, folder))
         rows.append(f"| {label} | {bowl(out):.2f} px | {normal_error(out, folder):.3f}° |")
         print(rows[-1], flush=True)
     return rows
@@ -104,6 +110,7 @@ def calibrated_rows(root: Path) -> list[str]:
     truth = lights.positions
     position_error = np.linalg.norm(calibration.near.positions - truth, axis=1) / np.linalg.norm(truth, axis=1)
     direction_error = np.degrees(np.arccos(np.clip((calibration.directions * lights.central_directions()).sum(1), -1, 1)))
+    FIGURES["position error"] = float(position_error.max())
     rows = [f"| calibration ({elapsed:.2f} s) | directions: max {direction_error.max():.3f}° | "
             f"positions: max {position_error.max():.2%} of the distance |"]
     out = root / "rig-maps"
@@ -218,7 +225,14 @@ def main() -> int:
     print(text)
     if not args.no_write:
         (HERE / "results.md").write_text(text, encoding="utf-8")
-    return 0
+    targets = {
+        "near-light bowl under 1 % of the distant one": FIGURES["bowl near"] < 0.01 * FIGURES["bowl distant"],
+        "near-light normals under 1°": FIGURES["error near"] < 1.0,
+        "calibrated positions within 2 %": FIGURES["position error"] < 0.02,
+    }
+    for name, ok in targets.items():
+        print(f"{'PASS' if ok else 'FAIL'}: {name}")
+    return 0 if all(targets.values()) else 1
 
 
 if __name__ == "__main__":

@@ -57,6 +57,10 @@ def angular_error(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0))).mean())
 
 
+#: Mean errors of the new robust solver and of RPCA (grey) per light count, for the targets.
+FIGURES: dict[int, tuple[float, float]] = {}
+
+
 def bunny_rows() -> list[str]:
     spec = read_capture_folder(BUNNY)
     lights = validate_lights(spec.directions)
@@ -75,11 +79,34 @@ def bunny_rows() -> list[str]:
         new = solve_robust(images, subset, valid=valid)
         rpca_grey = angular_error(solve_rpca(images, subset), truth)
         rpca_rgb = angular_error(solve_rpca(images, subset, per_channel=True), truth)
+        FIGURES[count] = (angular_error(new.normals, truth), rpca_grey)
         picked = "all" if count == 50 else ", ".join(str(i + 1) for i in sorted(pick))
         rows.append(
             f"| {count} | {picked} | {ls:.2f}° | {old:.2f}° | **{angular_error(new.normals, truth):.2f}°** "
             f"| {rpca_grey:.2f}° / {rpca_rgb:.2f}° | {new.fallback.mean():.0%} |"
         )
+        print(rows[-1], flush=True)
+    return rows
+
+
+def subset_rule_rows() -> list[str]:
+    """The same solvers on other ways of picking the lights: evenly in file order."""
+    spec = read_capture_folder(BUNNY)
+    lights = validate_lights(spec.directions)
+    mask = read_image(BUNNY / "mask.png") > 0
+    if mask.ndim == 3:
+        mask = mask.any(axis=2)
+    observations = np.stack([read_image(p) for p in spec.images])[:, mask].astype(np.float32) / 255.0
+    truth = np.load(BUNNY / "normals.npy")[mask]
+    rows = []
+    for count in (6, 8, 12, 16):
+        pick = np.round(np.linspace(0, len(lights) - 1, count)).astype(int)
+        images, subset = observations[pick], lights[pick]
+        valid = (images < 0.995).all(axis=2)
+        ls = angular_error(solve_least_squares(images, subset).normals, truth)
+        old = angular_error(solve_robust_old(images, subset, valid=valid)[0], truth)
+        new = angular_error(solve_robust(images, subset, valid=valid).normals, truth)
+        rows.append(f"| {count} | {', '.join(str(i + 1) for i in pick)} | {ls:.2f}° | {old:.2f}° | **{new:.2f}°** |")
         print(rows[-1], flush=True)
     return rows
 
@@ -158,6 +185,7 @@ def main() -> int:
     info = host_info()
     started = datetime.now(timezone.utc).isoformat(timespec="seconds")
     bunny = bunny_rows()
+    rules = subset_rule_rows()
     lambertian = lambertian_rows()
     speed = speed_rows()
     text = "\n".join(
@@ -176,6 +204,12 @@ def main() -> int:
             "| lights | images | least squares | robust (old) | robust (new) | RPCA grey / RGB | new: least-squares fit kept |",
             "|---:|---|---:|---:|---:|---:|---:|",
             *bunny,
+            "",
+            "The same bunny with the lights picked evenly in file order instead (`round(linspace(0, 49, K))`):",
+            "",
+            "| lights | images | least squares | robust (old) | robust (new) |",
+            "|---:|---|---:|---:|---:|",
+            *rules,
             "",
             "## Lambertian sets (20,000 pixels, colour albedo, Gaussian noise; no outliers)",
             "",
@@ -197,7 +231,14 @@ def main() -> int:
     print(text)
     if not args.no_write:
         (HERE / "results.md").write_text(text, encoding="utf-8")
-    return 0
+    targets = {
+        "12 lights under 5°": FIGURES[12][0] < 5.0,
+        "6 lights ahead of RPCA": FIGURES[6][0] < FIGURES[6][1],
+        "50 lights under 4°": FIGURES[50][0] < 4.0,
+    }
+    for name, ok in targets.items():
+        print(f"{'PASS' if ok else 'FAIL'}: {name}")
+    return 0 if all(targets.values()) else 1
 
 
 if __name__ == "__main__":

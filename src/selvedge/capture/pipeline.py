@@ -520,6 +520,7 @@ def _capture_into(staging: Path, save: Callable[[Callable, str, np.ndarray], Non
         "height": _preview(height16),
         "gloss": _preview(gloss8),
         "confidence": _preview(confidence8),
+        "robust": _preview(robust8),
     }
     html = report.render_report(
         {
@@ -530,6 +531,7 @@ def _capture_into(staging: Path, save: Callable[[Callable, str, np.ndarray], Non
             "image_size": [width, height],
             "lights_assessment": job.assessment,
             "light_names": spec.names,
+            **_report_facts(job, record),
         },
         images=previews,
         lights=lights,
@@ -538,6 +540,19 @@ def _capture_into(staging: Path, save: Callable[[Callable, str, np.ndarray], Non
     )
     (staging / "report.html").write_text(html, encoding="utf-8")
     return record
+
+
+def _report_facts(job: CaptureJob, record: dict[str, Any]) -> dict[str, str]:
+    """Short texts for the report's facts: how the lights were modelled, the colour space, flattening."""
+    model = record["light_model"]
+    light = model["kind"] + (" with flat fields" if model["flat_field"] else "")
+    if model["calibration"]:
+        light += f" (calibration {Path(model['calibration']).name})"
+    space = job.color_space
+    facts = {"light_model": light, "color_space": f"{space['used']} ({space['declared']}; file: {space['file_tag']})"}
+    if record["flatten"]:
+        facts["flatten"] = f"degree {record['flatten']['degree']}, {record['flatten']['removed_bowl_px']:.2f} px removed"
+    return facts
 
 
 def _json_default(value: Any) -> Any:

@@ -31,6 +31,7 @@ MAP_CAPTIONS = {
     "height": "height from integrating the normals",
     "gloss": "specular strength",
     "confidence": "per-pixel reliability of the fit",
+    "robust": "white: the robust fit discounted observations; black: least squares kept",
 }
 #: Light-layout figures shown from ``summary["lights_assessment"]``, with their labels.
 ASSESSMENT_ROWS = (
@@ -457,6 +458,7 @@ def render_report(
         ``date``, ``format`` (input format), ``method`` (solver),
         ``image_size`` ([width, height]), ``pixel_size_mm``, ``integration``,
         ``statistics`` (flat dict of name → number or string),
+        ``light_model``, ``color_space`` and ``flatten`` (short texts),
         ``lights_assessment`` (a dict such as
         :meth:`~selvedge.capture.planning.LayoutAssessment.to_dict`, or the
         assessment itself), ``light_names`` (image name per light).
@@ -517,6 +519,9 @@ def render_report(
         ("Integration", _fmt(summary.get("integration"))),
         ("Lights", _fmt(int(np.asarray(lights).reshape(-1, 3).shape[0]) if np.size(lights) else 0)),
     ]
+    facts += [(label, _fmt(summary[key])) for key, label in
+              (("light_model", "Light model"), ("color_space", "Colour space"), ("flatten", "Flattened"))
+              if summary.get(key)]
     facts += [(str(k).replace("_", " ").capitalize(), _fmt(v)) for k, v in metadata.items() if k != "name"]
     facts_html = "".join(f"<div><dt>{_e(k)}</dt><dd>{_e(v)}</dd></div>" for k, v in facts)
 

@@ -22,7 +22,6 @@ from __future__ import annotations
 import inspect
 import json
 import math
-import re
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
@@ -34,6 +33,7 @@ from selvedge.maps.encoding import encode_normals, linear_to_srgb, quantize, srg
 from selvedge.maps.io import write_jpeg, write_png, write_tiff
 from selvedge.synth.render import RenderMasks, render, vignetting_gain
 from selvedge.synth.surfaces import Surface
+from selvedge.tomltext import toml_float, toml_key, toml_string, toml_value
 
 #: Default fibre content written to the metadata, per kind.
 DEFAULT_FIBRE = {
@@ -60,64 +60,7 @@ RENDER_DEFAULTS = {
 #: (OpenCV's default setting is slower here and barely compresses).
 PNG_COMPRESSION = 1
 
-_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
-
-
 # --------------------------------------------------------------------------- TOML
-
-
-def _toml_string(text: str) -> str:
-    out = ['"']
-    for ch in text:
-        code = ord(ch)
-        if ch == '"':
-            out.append('\\"')
-        elif ch == "\\":
-            out.append("\\\\")
-        elif ch == "\n":
-            out.append("\\n")
-        elif ch == "\t":
-            out.append("\\t")
-        elif ch == "\r":
-            out.append("\\r")
-        elif code < 0x20 or code == 0x7F:
-            out.append(f"\\u{code:04x}")
-        else:
-            out.append(ch)
-    out.append('"')
-    return "".join(out)
-
-
-def _toml_float(value: float) -> str:
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"cannot write the non-finite number {value} to capture.toml")
-    text = repr(value)
-    if "e" not in text and "." not in text:  # repr of a float always has one, but be sure
-        text += ".0"
-    return text
-
-
-def _toml_value(value) -> str:
-    """A TOML literal for a bool, int, float, str or a (nested) list of them."""
-    if isinstance(value, (bool, np.bool_)):
-        return "true" if value else "false"
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    if isinstance(value, (float, np.floating)):
-        return _toml_float(value)
-    if isinstance(value, str):
-        return _toml_string(value)
-    if isinstance(value, np.ndarray):
-        value = value.tolist()
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    raise ValueError(f"cannot write {type(value).__name__} value {value!r} to capture.toml metadata")
-
-
-def _toml_key(key: str) -> str:
-    key = str(key)
-    return key if _BARE_KEY.match(key) else _toml_string(key)
 
 
 def _angle_text(value: float, check) -> str:
@@ -125,8 +68,8 @@ def _angle_text(value: float, check) -> str:
     for digits in (1, 3, 6, 9, 12):
         rounded = round(float(value), digits)
         if check(rounded):
-            return _toml_float(rounded)
-    return _toml_float(value)
+            return toml_float(rounded)
+    return toml_float(value)
 
 
 def _tilt_slant_texts(direction: np.ndarray) -> tuple[str, str]:
@@ -140,7 +83,7 @@ def _tilt_slant_texts(direction: np.ndarray) -> tuple[str, str]:
     slant_value = float(slant_text)
     tilt_text = _angle_text(tilt, lambda t: error(t, slant_value) <= DIRECTION_TOLERANCE)
     if error(float(tilt_text), slant_value) > DIRECTION_TOLERANCE:  # pragma: no cover - repr always works
-        tilt_text, slant_text = _toml_float(tilt), _toml_float(slant)
+        tilt_text, slant_text = toml_float(tilt), toml_float(slant)
     return tilt_text, slant_text
 
 
@@ -173,17 +116,17 @@ def capture_toml(
     lines = [
         "# Selvedge capture",
         "version = 1",
-        f"pixel_size_mm = {_toml_float(pixel_size_mm)}          # size of one pixel on the swatch",
-        f"color_space = {_toml_string(color_space)}        # how pixel values encode light",
+        f"pixel_size_mm = {toml_float(pixel_size_mm)}          # size of one pixel on the swatch",
+        f"color_space = {toml_string(color_space)}        # how pixel values encode light",
     ]
     if mask is not None:
-        lines.append(f"mask = {_toml_string(mask)}")
+        lines.append(f"mask = {toml_string(mask)}")
     if saturation is not None:
-        lines.append(f"saturation = {_toml_float(saturation)}")
+        lines.append(f"saturation = {toml_float(saturation)}")
     if dark is not None:
-        lines.append(f"dark = {_toml_string(dark)}                 # ambient frame, lights off: subtracted")
+        lines.append(f"dark = {toml_string(dark)}                 # ambient frame, lights off: subtracted")
     if calibration is not None:
-        lines.append(f"calibration = {_toml_string(calibration)}   # lights from `selvedge calibrate`")
+        lines.append(f"calibration = {toml_string(calibration)}   # lights from `selvedge calibrate`")
     lines.append("")
     if metadata:
         lines.append("[metadata]")
@@ -192,28 +135,28 @@ def capture_toml(
                 continue
             if isinstance(value, Mapping):
                 raise ValueError(f"metadata {key!r}: nested tables are not supported; flatten the keys")
-            lines.append(f"{_toml_key(key)} = {_toml_value(value)}")
+            lines.append(f"{toml_key(key)} = {toml_value(value)}")
         lines.append("")
     for k, name in enumerate(files):
-        lines += ["[[image]]", f"file = {_toml_string(name)}"]
+        lines += ["[[image]]", f"file = {toml_string(name)}"]
         if calibration is not None:
             pass
         elif near is not None:
-            lines.append(f"position = {_toml_value([round(float(v), 9) + 0.0 for v in near.positions[k]])}   # mm")
+            lines.append(f"position = {toml_value([round(float(v), 9) + 0.0 for v in near.positions[k]])}   # mm")
             default_axis = -near.positions[k] / np.linalg.norm(near.positions[k])
             if not np.allclose(near.axes[k], default_axis, atol=1e-12):
-                lines.append(f"axis = {_toml_value([float(v) for v in near.axes[k]])}")
+                lines.append(f"axis = {toml_value([float(v) for v in near.axes[k]])}")
             if near.anisotropy[k] > 0:
-                lines.append(f"anisotropy = {_toml_float(near.anisotropy[k])}")
+                lines.append(f"anisotropy = {toml_float(near.anisotropy[k])}")
         else:
             tilt, slant = _tilt_slant_texts(lights[k])
             lines += [f"tilt = {tilt}", f"slant = {slant}"]
         if intensities is not None and calibration is None:
             e = intensities[k]
             if np.all(e == e[0]):
-                lines.append(f"intensity = {_toml_float(e[0])}")
+                lines.append(f"intensity = {toml_float(e[0])}")
             else:
-                lines.append(f"intensity = {_toml_value([float(v) for v in e])}")
+                lines.append(f"intensity = {toml_value([float(v) for v in e])}")
         lines.append("")
     return "\n".join(lines)
 

@@ -55,8 +55,8 @@ def _unit_lights(lights) -> np.ndarray:
     return d / length[:, None]
 
 
-def _intensities(intensities, count: int) -> np.ndarray:
-    """(K, 3) float32 per-light RGB intensities."""
+def light_intensities(intensities, count: int) -> np.ndarray:
+    """(K, 3) float32 per-light RGB intensities from None (all 1), a scalar, (K,) or (K, 3)."""
     if intensities is None:
         return np.ones((count, 3), np.float32)
     e = np.asarray(intensities, dtype=np.float64)
@@ -235,7 +235,7 @@ def render(
     else:
         L = _unit_lights(lights)
     count = L.shape[0]
-    E = _intensities(intensities, count)
+    E = light_intensities(intensities, count)
     images = np.empty((count, rows, cols, 3), np.float32)
     attached = np.empty((count, rows, cols), bool) if return_masks else None
     cast = np.zeros((count, rows, cols), bool) if return_masks else None

@@ -58,7 +58,7 @@ from selvedge.capture.lights import NearLights, tilt_slant_from_direction
 from selvedge.files import atomic_directory
 from selvedge.maps.encoding import linear_to_srgb, linear_to_srgb8, quantize
 from selvedge.maps.io import write_jpeg, write_png
-from selvedge.synth.render import vignetting_gain
+from selvedge.synth.render import light_intensities, vignetting_gain
 
 KINDS = ("chrome", "matte", "card")
 #: The scene's defaults (see :func:`render_shots`).
@@ -260,22 +260,6 @@ def _check_lights(lights):
     return d / length[:, None], len(d)
 
 
-def _intensities(intensities, count: int) -> np.ndarray:
-    """(K, 3) float32 RGB intensities from a scalar, (K,) or (K, 3)."""
-    if intensities is None:
-        return np.ones((count, 3), np.float32)
-    e = np.asarray(intensities, dtype=np.float64)
-    if e.ndim == 0:
-        e = np.full((count,), float(e))
-    if e.shape == (count,):
-        e = np.repeat(e[:, None], 3, axis=1)
-    if e.shape != (count, 3):
-        raise ValueError(f"intensities must be a scalar, (K,) or (K, 3) for K = {count}, got {e.shape}")
-    if not np.all(np.isfinite(e)) or np.any(e < 0):
-        raise ValueError("intensities must be finite and non-negative")
-    return e.astype(np.float32)
-
-
 def _source_profile(gamma: np.ndarray, radius: float, width: np.ndarray) -> np.ndarray:
     """The light's disc seen in the mirror: 1 inside, 0 outside, a linear limb ``width`` wide (radians)."""
     return np.clip((radius - gamma) / width + 0.5, 0.0, 1.0)
@@ -337,7 +321,7 @@ def render_shots(
     if not pixel_size_mm > 0:
         raise ValueError(f"pixel_size_mm must be positive, got {pixel_size_mm}")
     lights, K = _check_lights(lights)
-    e = _intensities(intensities, K)
+    e = light_intensities(intensities, K)
     shape = (H, W)
     models = [] if kind == "card" else [
         _Sphere(c, shape, pixel_size_mm, camera_distance_mm, sphere_z_mm) for c in spheres
@@ -528,7 +512,7 @@ def write_calibration_shots(
     spheres = [tuple(float(v) for v in s) for s in spheres]
     matte = [tuple(float(v) for v in s) for s in (matte_spheres or spheres[:1])]
     lights_checked, K = _check_lights(lights)
-    e = _intensities(intensities, K)
+    e = light_intensities(intensities, K)
     suffix = ".png" if file_format == "png" else ".jpg"
     unknown = sorted(set(scene) - set(SCENE_DEFAULTS))
     if unknown:
