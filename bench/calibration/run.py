@@ -92,7 +92,7 @@ def main() -> int:
     parser.add_argument("--no-write", action="store_true")
     args = parser.parse_args()
 
-    from selvedge.capture.calibfile import run_calibration
+    from selvedge.capture.calibrate import run_calibration
 
     rows = []
     scratch = args.out / "calibration-runs"
@@ -147,7 +147,7 @@ def main() -> int:
         import cv2
         from concurrent.futures import ThreadPoolExecutor
 
-        from selvedge.capture.calibfile import _workers
+        from selvedge.capture.calibrate import _workers
 
         floor_started = time.perf_counter()
         with ThreadPoolExecutor(_workers()) as pool:

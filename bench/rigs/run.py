@@ -94,7 +94,7 @@ def near_rows(root: Path) -> list[str]:
 
 
 def calibrated_rows(root: Path) -> list[str]:
-    from selvedge.capture.calibfile import run_calibration
+    from selvedge.capture.calibrate import run_calibration
 
     lights = NearLights(default_lights(8, 45.0) * LED_MM, anisotropy=2.0)
     folder = synthesize(

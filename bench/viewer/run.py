@@ -127,7 +127,7 @@ def _demo_sources() -> str:
     """SHA-1 of the code that decides what the demo's files are (ingest derivatives, maps, synth)."""
     digest = hashlib.sha1()
     root = REPO / "src" / "selvedge"
-    paths = [root / "catalogue" / "ingest.py", *sorted((root / "maps").rglob("*.py")),
+    paths = [root / "catalogue" / "ingest.py", root / "demo.py", *sorted((root / "maps").rglob("*.py")),
              *sorted((root / "synth").rglob("*.py"))]
     for path in paths:
         if path.is_file():

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import json
 import sys
-import zlib
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -82,6 +83,13 @@ def _progress_bar() -> Progress:
         transient=False,
         disable=not console.is_terminal,
     )
+
+
+@contextmanager
+def _progress_part() -> Iterator[_RichProgress]:
+    """A progress bar for one part of a job, as the library's progress callback."""
+    with _progress_bar() as bar:
+        yield _RichProgress(bar)
 
 
 def fail(message: str) -> None:
@@ -362,28 +370,6 @@ def synth(
         out.print(f"  selvedge capture {path} -o {path}-maps")
 
 
-#: The demo catalogue: (kind, yarn colours, name, fibres, weight g/m², supplier, tags).
-DEMO_SAMPLES = (
-    ("jersey", ("4f6d9a",), "Heather blue jersey", "cotton 95%, elastane 5%", 180, "Lanificio Aurora", "basics,t-shirt"),
-    ("jersey", ("b3262e",), "Scarlet jersey", "cotton 100%", 170, "Lanificio Aurora", "basics"),
-    ("jersey", ("1f2a44",), "Navy cotton jersey", "cotton 100%", 175, "Filatura Nord", "basics"),
-    ("jersey", ("d9d4c7",), "Ecru organic jersey", "organic cotton 100%", 160, "Filatura Nord", "organic"),
-    ("rib", ("6b1f3a",), "Burgundy 1x1 rib", "cotton 92%, elastane 8%", 240, "Filatura Nord", "cuffs,knitwear"),
-    ("rib", ("3d5a40",), "Forest rib", "wool 70%, polyamide 30%", 280, "Maglificio Sole", "knitwear,winter"),
-    ("plain", ("4a6fa5", "f2efe6"), "Chambray plain weave", "cotton 100%", 130, "Tessitura Blu", "shirting"),
-    ("plain", ("2b2b2b", "3a3a3a"), "Charcoal poplin", "cotton 60%, polyester 40%", 115, "Tessitura Blu", "shirting"),
-    ("twill", ("243a6b", "e8e2d0"), "Indigo denim twill", "cotton 98%, elastane 2%", 340, "Denim Works", "denim,bottoms"),
-    ("twill", ("7a5c3e", "c9b48a"), "Camel wool twill", "wool 100%", 290, "Maglificio Sole", "suiting,winter"),
-    ("satin", ("d8c08f",), "Champagne satin", "silk 100%", 90, "Seterie Como", "eveningwear,lustrous"),
-    ("satin", ("1b3b5a",), "Midnight satin", "polyester 100%", 110, "Seterie Como", "eveningwear,lustrous"),
-    ("basket", ("cdbfa3", "5a4632"), "Oatmeal basket weave", "linen 55%, cotton 45%", 210, "Tessitura Blu", "upholstery"),
-    ("basket", ("8a9a5b", "3e4a2a"), "Olive basket weave", "cotton 100%", 230, "Filatura Nord", "upholstery,outdoor"),
-    ("twill", ("5b2333", "2a1018"), "Oxblood twill", "polyester 65%, viscose 35%", 250, "Denim Works", "suiting"),
-)
-STRUCTURE_OF = {"jersey": "Single jersey", "rib": "1 x 1 rib", "plain": "Plain weave", "twill": "Twill",
-                "satin": "Satin", "basket": "other"}
-
-
 @app.command()
 def demo(
     output: Annotated[Path, typer.Argument(help="Folder for the demo's captures and catalogue.")] = Path("demo-out"),
@@ -392,63 +378,22 @@ def demo(
     size: Annotated[int, typer.Option(help="Swatch size in pixels.")] = 256,
 ) -> None:
     """Build a catalogue of 15 synthetic knit and woven swatches, then serve it."""
-    from selvedge.capture.pipeline import run_capture
-    from selvedge.catalogue.ingest import ingest_capture
-    from selvedge.catalogue.store import open_catalogue
-    from selvedge.synth import CONSTRUCTION, default_lights, synthesize
+    from selvedge.demo import build_demo
 
-    captures = output / "captures"
-    # One capture shown in full, with its ground truth, as the capture engine's own demo.
-    first = synthesize(
-        captures / "00-heather-jersey", kind="jersey", size=(size, size), lights=default_lights(12, slant=45.0),
-        specular=0.15, cast_shadows=True, noise=0.001, colours=list(DEMO_SAMPLES[0][1]), seed=1, overwrite=True,
-        metadata=_demo_metadata(DEMO_SAMPLES[0], CONSTRUCTION["jersey"]),
-    )
-    maps = output / "maps"
-    with _progress_bar() as bar:
-        result = run_capture(first, maps, overwrite=True, progress=_RichProgress(bar))
-    truth = _angular_error_against_truth(first, maps)
-    out.print(
-        f"capture engine: {result.record['method']} solve, mean normal error vs ground truth {truth:.2f}°; "
-        f"report: {(maps / 'report.html').resolve()}"
-    )
-    store = open_catalogue(output / "catalogue")
-    try:
-        with _progress_bar() as bar:
-            task = bar.add_task("Building catalogue", total=len(DEMO_SAMPLES))
-            for index, sample in enumerate(DEMO_SAMPLES):
-                kind, colours = sample[0], list(sample[1])
-                folder = first if index == 0 else synthesize(
-                    captures / f"{index:02d}-{kind}", kind=kind, size=(size, size),
-                    lights=default_lights(8 + 2 * (index % 3), slant=40.0 + 5 * (index % 2), tilt_offset=10.0 * index),
-                    specular=0.25 if kind == "satin" else 0.1, cast_shadows=True, noise=0.001,
-                    colours=colours, seed=index, overwrite=True,
-                    metadata=_demo_metadata(sample, CONSTRUCTION[kind]),
-                )
-                ingest_capture(store, folder)
-                bar.advance(task)
-        with store.session() as session:
-            from selvedge.catalogue.samples import count_samples
+    def captured(method: str, truth: float | None, report: Path) -> None:
+        out.print(
+            f"capture engine: {method} solve, mean normal error vs ground truth {truth:.2f}°; "
+            f"report: {report.resolve()}"
+        )
 
-            count = count_samples(session)
-    finally:
-        store.close()
-    out.print(f"catalogue: {(output / 'catalogue').resolve()} ({count} samples)")
+    result = build_demo(output, size=size, progress=_progress_part, captured=captured)
+    out.print(f"catalogue: {result.catalogue.resolve()} ({result.count} samples)")
     if serve_after:
         from selvedge.server import run
         from selvedge.server.settings import Settings
 
         out.print(f"open http://127.0.0.1:{port}/ (API: http://127.0.0.1:{port}/api/samples, docs: /docs); Ctrl-C stops")
-        run(Settings(catalogue=output / "catalogue", port=port))
-
-
-def _demo_metadata(sample: tuple, construction: str) -> dict:
-    kind, _, name, fibres, weight, supplier, tags = sample
-    return {
-        "name": name, "construction": construction, "structure": STRUCTURE_OF[kind], "fibre": fibres,
-        "weight_gsm": weight, "supplier": supplier, "tags": tags, "width_cm": 150,
-        "article_number": f"SV-{zlib.crc32(name.encode()) % 100000:05d}",
-    }
+        run(Settings(catalogue=result.catalogue, port=port))
 
 
 @app.command()
@@ -629,7 +574,7 @@ def calibrate(
     overwrite: Annotated[bool, typer.Option(help="Replace an existing calibration file, report and flat fields.")] = False,
 ) -> None:
     """Calibrate the lights from chrome-sphere photographs (and a matte sphere or white card)."""
-    from selvedge.capture.calibfile import run_calibration
+    from selvedge.capture.calibrate import run_calibration
     from selvedge.capture.lights import tilt_slant_from_direction
 
     if color_space is not None and color_space not in ("srgb", "linear", "auto"):
@@ -686,19 +631,6 @@ def calibrate(
     )
     out.print(f"calibration: {result.path}")
     out.print(f"report:      {result.report}")
-
-
-def _angular_error_against_truth(capture_folder: Path, maps: Path) -> float | None:
-    from selvedge.maps.encoding import decode_normals
-    from selvedge.maps.io import read_image, read_tiff
-
-    truth_path = capture_folder / "truth" / "normal.tif"
-    if not truth_path.is_file():
-        return None
-    truth = read_tiff(truth_path)
-    estimate = decode_normals(read_image(maps / "normal.png"))
-    cosine = np.clip(np.sum(truth * estimate, axis=2), -1.0, 1.0)
-    return float(np.degrees(np.arccos(cosine[np.isfinite(cosine)])).mean())
 
 
 def _to_plain(value):

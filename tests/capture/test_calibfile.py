@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from selvedge.capture.calibfile import Calibration, read_calibration, run_calibration, write_calibration
+from selvedge.capture.calibfile import Calibration, read_calibration, write_calibration
+from selvedge.capture.calibrate import run_calibration
 from selvedge.capture.lights import NearLights, direction_from_tilt_slant
 from selvedge.errors import InputError
 from selvedge.maps.io import write_tiff

@@ -8,7 +8,8 @@ import shutil
 import numpy as np
 import pytest
 
-from selvedge.capture.calibfile import read_calibration, run_calibration
+from selvedge.capture.calibfile import read_calibration
+from selvedge.capture.calibrate import run_calibration
 from selvedge.capture.flatness import fit_low_order_surface
 from selvedge.capture.formats import read_capture_folder
 from selvedge.capture.lights import NearLights

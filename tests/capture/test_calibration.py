@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from selvedge.capture import calibration as cal
-from selvedge.capture.calibfile import run_calibration
+from selvedge.capture import sphere_images
+from selvedge.capture.calibrate import run_calibration
 from selvedge.capture.lights import NearLights, direction_from_tilt_slant, pixel_points
 from selvedge.errors import InputError
 from selvedge.maps.io import read_image, write_png
@@ -66,7 +67,7 @@ def test_fit_circle_is_robust_to_outliers():
     phi = rng.uniform(0, 2 * np.pi, 400)
     pts = np.stack([50.3 + 80.0 * np.cos(phi), 40.7 + 80.0 * np.sin(phi)], axis=1) + rng.normal(0, 0.05, (400, 2))
     pts[:40] += rng.uniform(5, 20, (40, 2))  # a tenth of the edges are wrong (a reflection, a shadow)
-    (cx, cy, r), keep, rms = cal.fit_circle(pts)
+    (cx, cy, r), keep, rms = sphere_images.fit_circle(pts)
     assert abs(cx - 50.3) < 0.02 and abs(cy - 40.7) < 0.02 and abs(r - 80.0) < 0.02
     assert not keep[:40].any() and rms < 0.1
 
@@ -104,11 +105,11 @@ def test_highlight_centroid_is_sub_pixel_even_when_clipped():
     circle = (100.0, 100.0, 90.0)
     for x, y in ((120.37, 80.81), (71.62, 130.25)):
         spot = gaussian_spot((200, 200), x, y, 1.6, 0.9)
-        h = cal.find_highlight(spot, circle)
+        h = sphere_images.find_highlight(spot, circle)
         assert h.found and abs(h.x - x) < 0.03 and abs(h.y - y) < 0.03 and h.roundness > 0.8
         # Clipped at a third of its peak: a round plateau, whose centroid is still where it was.
         clipped = np.minimum(gaussian_spot((200, 200), x, y, 1.6, 3.0), 0.35)
-        h = cal.find_highlight(clipped, circle, clipped=clipped >= 0.35)
+        h = sphere_images.find_highlight(clipped, circle, clipped=clipped >= 0.35)
         assert h.found and h.saturated > 0 and abs(h.x - x) < 0.05 and abs(h.y - y) < 0.05
 
 
@@ -116,12 +117,12 @@ def test_highlight_missing_and_doubled_are_told_apart():
     circle = (100.0, 100.0, 90.0)
     flat = np.full((200, 200), 0.05, np.float32) + np.random.default_rng(1).normal(0, 0.002, (200, 200)).astype(
         np.float32)
-    assert not cal.find_highlight(flat, circle).found
+    assert not sphere_images.find_highlight(flat, circle).found
     two = gaussian_spot((200, 200), 80.0, 90.0, 1.5, 0.9) + gaussian_spot((200, 200), 130.0, 120.0, 1.5, 0.8, 0.0)
-    assert cal.find_highlight(two, circle).second > cal.SECOND_HIGHLIGHT_ERROR
+    assert sphere_images.find_highlight(two, circle).second > cal.SECOND_HIGHLIGHT_ERROR
     # A broad glow (the lit swatch seen near the rim) is not a second highlight.
     glow = gaussian_spot((200, 200), 80.0, 90.0, 1.5, 0.9) + gaussian_spot((200, 200), 150.0, 100.0, 25.0, 0.9, 0.0)
-    h = cal.find_highlight(glow, circle)
+    h = sphere_images.find_highlight(glow, circle)
     assert h.found and abs(h.x - 80.0) < 0.1 and h.second < cal.SECOND_HIGHLIGHT_WARNING
 
 

@@ -321,7 +321,7 @@ def write_calibration_report(
     the lights' highlights list their spheres.
     """
     crops: list[list[tuple[str, bytes, bytes | None]]] = [[] for _ in lights]
-    from selvedge.capture.calibfile import _crop_box  # the report draws the job's own crops
+    from selvedge.capture.calibrate import _crop_box  # the report draws the job's own crops
 
     index = 0
     for set_index, (photos, fits) in enumerate(sets):
