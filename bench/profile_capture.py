@@ -126,7 +126,7 @@ def main() -> None:
     print(f"process CPU so far: user {usage.ru_utime:.2f} s, sys {usage.ru_stime:.2f} s")
     print(f"run_capture {args.method}: {end - start:.2f} s" + (f", peak RSS {probe.peak / 2**30:.2f} GiB" if args.rss else ""))
     stages: dict[str, list[float]] = {}
-    for stage, done, total, t in marks:
+    for stage, _done, _total, t in marks:
         stages.setdefault(stage, []).append(t)
     print("\nstages (progress callback, first to last call):")
     for stage, ts in stages.items():

@@ -164,7 +164,7 @@ class Weave:
 def _write_toml(folder: Path, names: list[str], tilts: np.ndarray, pixel_size_mm: float) -> None:
     lines = ["version = 1", f"pixel_size_mm = {pixel_size_mm}", 'color_space = "linear"', ""]
     lines += ["[metadata]", 'generator = "bench/run.py"', ""]
-    for name, tilt in zip(names, tilts):
+    for name, tilt in zip(names, tilts, strict=True):
         lines += ["[[image]]", f'file = "{name}"', f"tilt = {float(tilt):.6f}", f"slant = {SLANT}", ""]
     (folder / "capture.toml").write_text("\n".join(lines), encoding="utf-8")
 
@@ -665,7 +665,7 @@ def main(argv: list[str] | None = None) -> int:
     log("start-up:")
     help_runs = [run_cli([str(SELVEDGE), "--help"]) for _ in range(runs)]
     import_runs = [run_cli([sys.executable, "-c", "import selvedge.cli, selvedge.capture.pipeline"]) for _ in range(runs)]
-    results["startup"] = {"help": _stats(*map(list, zip(*help_runs))), "imports": _stats(*map(list, zip(*import_runs)))}
+    results["startup"] = {"help": _stats(*map(list, zip(*help_runs, strict=True))), "imports": _stats(*map(list, zip(*import_runs, strict=True)))}
     log(f"  --help {results['startup']['help']['best']:.2f} s, imports {results['startup']['imports']['best']:.2f} s")
 
     decode, encode, total, base_cpu = [], [], [], []

@@ -173,14 +173,11 @@ def png_header_only(width: int, height: int) -> bytes:
 
 
 def test_dimensions_over_the_limit_are_refused_before_decoding(tmp_path):
-    import time
-
     folder = small_capture(tmp_path / "cap")
     for k in range(4):  # 60000 x 60000 16-bit RGB would need 21 GB to decode
         (folder / f"img_0{k}.png").write_bytes(png_header_only(60000, 60000))
-    started = time.perf_counter()
+    # The files hold a header and no pixels: had the decoder run, the error would be "damaged", not the limit.
     expect_capture_error(tmp_path, folder, "over the limit")
-    assert time.perf_counter() - started < 10
     small = small_capture(tmp_path / "cap2")
     expect_capture_error(tmp_path, small, "over the limit", "--max-pixels", "100")
 

@@ -210,7 +210,7 @@ def _stages(folders: list[Path], catalogue_dir: Path) -> list[dict]:
             current.clear()
             reports: dict[str, list[float]] = {}
 
-            def progress(stage: str, done: int, total: int) -> None:
+            def progress(stage: str, done: int, total: int, reports=reports) -> None:
                 reports.setdefault(stage, []).append(time.perf_counter())
 
             started = time.perf_counter()

@@ -24,7 +24,6 @@ from __future__ import annotations
 import asyncio
 import os
 import resource
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -240,7 +239,7 @@ async def open_loop(client, requests: list[tuple[str, str]], rate: float, *, arr
     tasks = []
     cpu0 = _cpu_self()
     t0 = loop.time() + 0.05
-    for (kind, path), offset in zip(requests, offsets):
+    for (kind, path), offset in zip(requests, offsets, strict=True):
         due = t0 + float(offset)
         delay = due - loop.time()
         if delay > 0:

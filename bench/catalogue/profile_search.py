@@ -135,7 +135,7 @@ def run_kind(catalogue, kind: str, paths: list[str], timer: SqlTimer, *, profile
         "kind": kind, "calls": n,
         "wall_median_ms": statistics.median(walls) * 1e3, "wall_p95_ms": q(walls, 0.95) * 1e3,
         "sql_median_ms": statistics.median(sql) * 1e3, "python_median_ms": statistics.median(
-            [w - s for w, s in zip(walls, sql)]) * 1e3,
+            [w - s for w, s in zip(walls, sql, strict=True)]) * 1e3,
         "statements_per_call": counts["statements"] / n,
         "per_statement_ms": {k: {"calls_per_request": len(v) / n, "median_ms": statistics.median(v) * 1e3,
                                  "total_per_request_ms": sum(v) / n * 1e3}

@@ -190,7 +190,7 @@ def _fibres(rng: np.random.Generator, construction: str) -> list[dict]:
         percents = [remaining]
     if stretch:
         percents.append(elastane)
-    fibres = [{"fibre": f, "percent": float(p)} for f, p in zip(parts, percents)]
+    fibres = [{"fibre": f, "percent": float(p)} for f, p in zip(parts, percents, strict=True)]
     assert abs(sum(p for p in percents) - 100) < 1e-9
     return fibres
 
@@ -215,7 +215,7 @@ def _dominant(rng: np.random.Generator, family: str, descriptors) -> list[dict]:
         other = family if rng.random() < 0.4 else _pick(rng, COLOURS)
         labs.append(_lab(rng, other))
     return [{"lab": lab, "weight": round(float(w), 4), "hex": descriptors.lab_to_hex(lab),
-             "family": descriptors.colour_family(lab)} for lab, w in zip(labs, weights)]
+             "family": descriptors.colour_family(lab)} for lab, w in zip(labs, weights, strict=True)]
 
 
 def _descriptor(rng: np.random.Generator, prototype: np.ndarray) -> bytes:

@@ -181,7 +181,9 @@ def speed_rows(root: Path, runs: int) -> list[str]:
     for label, folder in (("distant", distant), ("near", near)):
         for method in ("ls", "robust"):
             out = root / f"speed-{label}-{method}"
-            figures[label, method] = best_of(runs, lambda: run_capture(folder, out, method=method, overwrite=True))
+            figures[label, method] = best_of(
+                runs, lambda folder=folder, out=out, method=method: run_capture(folder, out, method=method, overwrite=True)
+            )
     rows = []
     for method in ("ls", "robust"):
         d, n = figures["distant", method], figures["near", method]

@@ -109,7 +109,7 @@ def _squared_residual(planes: np.ndarray, shading: np.ndarray, albedo: np.ndarra
     """Σ_c (i_kc − ρ_c s_k)² and Σ_c (i_kc − ρ_c s_k), each (K, N), for shading s (K, N) and albedo (C, N)."""
     square = np.zeros(shading.shape, np.float32)
     signed = np.zeros(shading.shape, np.float32)
-    for plane, rho in zip(planes, albedo):
+    for plane, rho in zip(planes, albedo, strict=True):
         r = plane - shading * rho
         square += r * r
         signed += r
@@ -127,7 +127,7 @@ def solve_robust_old(
     noise_floor: float = 0.004,
     trim: float = 0.3,
     min_shading: float = 0.1,
-) -> StereoSolution:
+) -> tuple[np.ndarray, np.ndarray]:
     """Photometric stereo that discounts shadowed, saturated and specular observations.
 
     The Lambertian model holds only for observations that are lit (l·n > 0),

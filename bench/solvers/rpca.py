@@ -36,7 +36,8 @@ def rpca_inexact_alm(
     d_norm = np.linalg.norm(D)
     A = np.zeros_like(D)
     E = np.zeros_like(D)
-    for it in range(1, max_iter + 1):
+    it = 0
+    for it in range(1, max_iter + 1):  # noqa: B007 - the count is returned
         # Sparse part: soft threshold of what the low-rank part does not explain.
         T = D - A + Y / mu
         E = np.sign(T) * np.maximum(np.abs(T) - lam / mu, 0.0)

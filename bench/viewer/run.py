@@ -718,7 +718,7 @@ def frame_window(page, cdp, seconds: float) -> dict:
     m1, c1, b1, t1 = metrics(), chromium_cpu(), busy_seconds(), time.perf_counter()
     d1 = page.evaluate(DRAWS_READ_JS)
     stamps = page.evaluate(RAF_STOP_JS)
-    intervals = [b - a for a, b in zip(stamps, stamps[1:])]
+    intervals = [b - a for a, b in zip(stamps, stamps[1:], strict=False)]
     frames = max(len(intervals), 1)
     cpu = cpu_delta(c0, c1)
     chromium_total = sum(cpu.values())
@@ -889,7 +889,7 @@ def _summary(results: dict, labels: dict) -> list[str]:
         fi = s.get("frames", {}).get("interval_ms", {}).get("median")
         gpu = s.get("frames", {}).get("cpu_ms_per_frame", {}).get("gpu-process")
         opt = s.get("heap_optimised")
-        rel = lambda v, b: f" ({v / b:.2f}×)" if name != "baseline" and v and b else ""  # noqa: E731
+        rel = lambda v, b, name=name: f" ({v / b:.2f}×)" if name != "baseline" and v and b else ""  # noqa: E731
         alloc = (f"{opt['loop_bytes_per_frame']:,.0f} / "
                  f"{opt['by_category'].get('app', {}).get('recurring_bytes_per_frame', 0):,.0f}") if opt else "–"
         lines.append(f"| {labels[name]} | {_ms(ff)} ms{rel(ff, base_ff)} | {_ms1(fi)} ms{rel(fi, base_fi)} | "
@@ -996,7 +996,7 @@ def render_markdown(results: dict) -> str:
                   "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
         for name, _, label, h in _heap_windows(steady, pages, windows):
             cat = h["by_category"]
-            rec = lambda c: cat.get(c, {}).get("recurring_bytes_per_frame", 0.0)  # noqa: E731
+            rec = lambda c, cat=cat: cat.get(c, {}).get("recurring_bytes_per_frame", 0.0)  # noqa: E731
             app_boxed = cat.get("app", {}).get("recurring_boxed_bytes_per_frame", 0.0)
             lines.append(f"| {labels[name]} | {label} (after {h['frames_before']} frames) | {h['frames']} | "
                          f"{h['loop_bytes_per_frame']:,.0f} | {h['loop_recurring_bytes_per_frame']:,.0f} | "

@@ -8,10 +8,8 @@ is on screen; the tests wait on those.
 
 from __future__ import annotations
 
-import re
 from urllib.parse import parse_qsl, urlsplit
 
-import pytest
 
 from .conftest import Site
 

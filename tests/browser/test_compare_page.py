@@ -26,7 +26,7 @@ class Compare:
 
     def open(self, *samples: str, **params) -> Compare:
         ids = [self.site.ids.get(s, s) for s in samples]
-        search = query(**dict(zip("abcd", ids)), **params)
+        search = query(**dict(zip("abcd", ids, strict=True)), **params)
         self.page.set_viewport_size(WIDE)
         self.page.goto(f"{self.site.url}/compare?{search}")
         self.page.wait_for_function("() => document.body.dataset.compare === 'ready'", timeout=TIMEOUT_MS)
@@ -63,7 +63,7 @@ class Compare:
         dark = [luminance(self.screenshot(k)) for k in range(2)]
         self.set_state(intensity=saved["intensity"], ambient=saved["ambient"])
         kernel = np.ones((5, 5), np.uint8)
-        return [cv2.erode(((b - d) > 20.0).astype(np.uint8), kernel).astype(bool) for b, d in zip(bright, dark)]
+        return [cv2.erode(((b - d) > 20.0).astype(np.uint8), kernel).astype(bool) for b, d in zip(bright, dark, strict=True)]
 
 
 @pytest.fixture

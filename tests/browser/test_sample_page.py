@@ -67,7 +67,7 @@ def _same(a, b, path="state"):
         assert isinstance(b, list) and len(a) == len(b), f"{path}: {a} != {b}"
         if path.endswith("rotation") and np.dot(a, b) < 0:  # q and −q are the same rotation
             b = [-v for v in b]
-        for k, (x, y) in enumerate(zip(a, b)):
+        for k, (x, y) in enumerate(zip(a, b, strict=True)):
             _same(x, y, f"{path}[{k}]")
     elif isinstance(a, (int, float)) and not isinstance(a, bool):
         assert abs(a - b) <= 0.02 + 1e-3 * abs(a), f"{path}: {a} != {b}"

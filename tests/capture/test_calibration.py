@@ -185,7 +185,7 @@ def test_two_spheres_locate_the_leds(near_shots, tmp_path):
     # Directions are the positions' from the frame centre.
     assert angles_deg(result.calibration.directions, beams.central_directions()).max() < 0.5
     truth = json.loads((shots / "truth.json").read_text())
-    for found, expected in zip(result.spheres, truth["spheres"]["chrome"]):
+    for found, expected in zip(result.spheres, truth["spheres"]["chrome"], strict=True):
         assert np.abs(np.subtract(found, expected["circle"])).max() < 0.2
 
 

@@ -207,7 +207,7 @@ def test_capture_runs_on_a_copy_in_lp_layout(shared_data, tmp_path):
     for name in names[:12]:
         shutil.copy(source / name, folder / name)
     (folder / "bunny.lp").write_text(
-        "12\n" + "".join(f"{n} {x:.4f} {y:.4f} {z:.4f}\n" for n, (x, y, z) in zip(names[:12], directions))
+        "12\n" + "".join(f"{n} {x:.4f} {y:.4f} {z:.4f}\n" for n, (x, y, z) in zip(names[:12], directions[:12], strict=True))
     )
     record = run_capture(folder, tmp_path / "maps").record
     assert record["input"]["format"] == "lp" and len(record["lights"]) == 12

@@ -72,7 +72,7 @@ def test_optimal_ring_slant_is_the_minimiser_of_the_closed_form():
     assert OPTIMAL_RING_SLANT == pytest.approx(math.degrees(math.atan(math.sqrt(2))), abs=1e-12)
     assert OPTIMAL_RING_SLANT == pytest.approx(54.7356, abs=1e-4)
     for count in (3, 5, 8):
-        found = minimize_scalar(lambda s: ring_amplification(count, s), bounds=(1, 89), method="bounded",
+        found = minimize_scalar(lambda s, count=count: ring_amplification(count, s), bounds=(1, 89), method="bounded",
                                 options={"xatol": 1e-8})
         assert found.x == pytest.approx(OPTIMAL_RING_SLANT, abs=1e-4)
         best = assess_layout(plan_lights(count, slant=OPTIMAL_RING_SLANT))

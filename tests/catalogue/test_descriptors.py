@@ -204,7 +204,7 @@ def test_surface_descriptor_layout_and_invariances():
     assert np.linalg.norm(vector) == pytest.approx(1.0, abs=1e-6) and np.all(vector >= 0)
     slices = sorted(D.SURFACE_DESCRIPTOR_LAYOUT.values(), key=lambda s: s.start)
     assert slices[0].start == 0 and slices[-1].stop == D.SURFACE_DESCRIPTOR_SIZE
-    assert all(a.stop == b.start for a, b in zip(slices, slices[1:]))
+    assert all(a.stop == b.start for a, b in zip(slices, slices[1:], strict=False))
     for name, where in D.SURFACE_DESCRIPTOR_LAYOUT.items():  # each group weighs its share
         assert np.sum(vector[where].astype(np.float64) ** 2) == pytest.approx(D.GROUP_SHARES[name], rel=1e-4)
 

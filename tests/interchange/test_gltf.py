@@ -6,7 +6,6 @@ import json
 import shutil
 import struct
 import subprocess
-import time
 from pathlib import Path
 
 import cv2
@@ -302,8 +301,8 @@ def test_bad_options(options, fragment):
 
 
 @pytest.mark.slow
-def test_2048_export_time():
-    """A 2048² sample with alpha and gloss exports in well under 3 s (the issue's budget)."""
+def test_2048_export_holds_every_map():
+    """A 2048² sample with alpha and gloss exports whole (its time is in bench/interchange/run.py)."""
     n = 2048
     rng = np.random.default_rng(3)
     y, x = np.mgrid[0:n, 0:n].astype(np.float32)
@@ -317,9 +316,6 @@ def test_2048_export_time():
     material = Material(albedo=albedo, normal=np.rint((normals + 1) / 2 * 65535).astype(np.uint16), height=relief,
                         gloss=np.clip(100 + 50 * relief, 0, 255).astype(np.uint8), pixel_size_mm=0.05,
                         repeat_mm=(20.0, 20.0), metadata={"name": "Big"})
-    start = time.perf_counter()
     data = glb_bytes(material)
-    elapsed = time.perf_counter() - start
-    assert elapsed < 3.0, f"a 2048² export took {elapsed:.2f} s"
     document, _ = read_glb(data)
     assert [img["name"] for img in document["images"]] == ["albedo", "metallicRoughness", "normal"]

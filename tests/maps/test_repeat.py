@@ -48,7 +48,7 @@ def test_tile_holds_whole_repeats_and_wraps_without_seam(kind, period):
     assert set(tile) == set(maps)
     width, height = plan.size_px
     assert tile["height"].shape == (height, width) and tile["albedo"].shape == (height, width, 3)
-    for size, repeats, true in zip(plan.size_px, plan.repeats, period):
+    for size, repeats, true in zip(plan.size_px, plan.repeats, period, strict=True):
         assert abs(size - repeats * true) <= 1.0  # a whole number of the TRUE period
         assert size >= 128 or size + 2 * true > 240  # the wanted size, where the image allows
     np.testing.assert_allclose(plan.residual_px, np.subtract(np.multiply(plan.repeats, found.period_px), plan.size_px))
@@ -59,7 +59,7 @@ def test_tile_holds_whole_repeats_and_wraps_without_seam(kind, period):
 
     # A naive crop 0.3 period off a whole number of repeats shows its seam (not 0.5: half a
     # plain weave's repeat is one yarn, nearly a repeat itself).
-    naive = tuple(int(round((n + 0.3) * p)) for n, p in zip(plan.repeats, period))
+    naive = tuple(int(round((n + 0.3) * p)) for n, p in zip(plan.repeats, period, strict=True))
     crop = surface.height[: naive[1], : naive[0]]
     assert seam_score(crop) > 2.0
 

@@ -200,7 +200,7 @@ def _load_photos(
 ) -> _Photos:
     infos = [probe_image(p) for p in paths]
     first = infos[0]
-    for p, info in zip(paths, infos):
+    for p, info in zip(paths, infos, strict=True):
         if (info.width, info.height) != (first.width, first.height):
             raise InputError(
                 f"{p.name} is {info.width}x{info.height} but {paths[0].name} is {first.width}x{first.height}; "
@@ -250,7 +250,7 @@ def _load_photos(
             overview.append(luma)
             progress(stage, k + 1, len(paths))
     dtype = images[0].dtype
-    for p, image in zip(paths, images):
+    for p, image in zip(paths, images, strict=True):
         if image.dtype != dtype:
             raise InputError(f"{p.name} has {image.dtype} samples but {paths[0].name} has {dtype}; give every "
                              "photograph the same bit depth")
@@ -342,7 +342,7 @@ def _locate_spheres(
     if mask is not None:
         found = sphere_images.circles_from_mask(mask)
         if not found:
-            raise InputError(f"the sphere mask marks no sphere; paint each sphere with non-zero pixels")
+            raise InputError("the sphere mask marks no sphere; paint each sphere with non-zero pixels")
         return [_refine(photos, c, (0.85, 1.15), f"{what} {i + 1}", warnings) for i, c in enumerate(found)]
     f = photos.step
     K = len(photos.paths)
@@ -429,7 +429,7 @@ def _sphere_highlights(photos: _Photos, fits: list[sphere_images.CircleFit]) -> 
 
     out: list[list] = [[None] * len(fits) for _ in range(K)]
     with ThreadPoolExecutor(_workers()) as pool:
-        for (s, k, *_), h in zip(jobs, pool.map(one, jobs)):
+        for (s, k, *_), h in zip(jobs, pool.map(one, jobs), strict=True):
             out[k][s] = h
     return out
 

@@ -58,7 +58,7 @@ class LowOrderSurface:
         """The surface over an (H, W) image, float32."""
         u, v = self._coordinates(shape)
         total = np.zeros(shape)
-        for (i, j), c in zip(self.exponents, self.coefficients):
+        for (i, j), c in zip(self.exponents, self.coefficients, strict=True):
             total = total + c * (u**i) * (v**j)
         return total.astype(np.float32)
 
@@ -67,7 +67,7 @@ class LowOrderSurface:
         u, v = self._coordinates(shape)
         dx = np.zeros(shape)
         dy = np.zeros(shape)
-        for (i, j), c in zip(self.exponents, self.coefficients):
+        for (i, j), c in zip(self.exponents, self.coefficients, strict=True):
             if i:
                 dx = dx + c * i * (u ** (i - 1)) * (v**j)
             if j:
@@ -82,7 +82,7 @@ class LowOrderSurface:
         """
         curved = LowOrderSurface(
             self.degree, self.exponents,
-            np.array([c if i + j >= 2 else 0.0 for (i, j), c in zip(self.exponents, self.coefficients)]),
+            np.array([c if i + j >= 2 else 0.0 for (i, j), c in zip(self.exponents, self.coefficients, strict=True)]),
             self.scale_px, self.centre,
         ).evaluate(shape)
         values = curved[mask] if mask is not None else curved

@@ -31,7 +31,7 @@ def _light_records(job: CaptureJob) -> list[dict[str, Any]]:
     spec, lights = job.spec, job.lights
     tilts, slants = tilt_slant_from_direction(lights)
     rows = []
-    for k, (name, light, t, s) in enumerate(zip(spec.names, lights, tilts, slants)):
+    for k, (name, light, t, s) in enumerate(zip(spec.names, lights, tilts, slants, strict=True)):
         row: dict[str, Any] = {
             "image": name,
             "direction": [round(float(v), 9) for v in light],
@@ -40,6 +40,7 @@ def _light_records(job: CaptureJob) -> list[dict[str, Any]]:
             "intensity": None if spec.intensities is None else [float(v) for v in spec.intensities[k]],
         }
         if spec.near is not None:
+            assert spec.near.axes is not None and spec.near.anisotropy is not None  # set in NearLights.__post_init__
             row["position_mm"] = [round(float(v), 6) for v in spec.near.positions[k]]
             row["axis"] = [round(float(v), 9) for v in spec.near.axes[k]]
             row["anisotropy"] = float(spec.near.anisotropy[k])

@@ -304,7 +304,7 @@ def histogram_svg(edges: np.ndarray, counts: np.ndarray, *, x_label: str = "Resi
         parts.append(
             f'<text class="muted" text-anchor="end" x="{left - 6:g}" y="{sy(t) + 4:.2f}">{_tick_label(t, y_step)}</text>'
         )
-    for a, b, n in zip(edges[:-1], edges[1:], counts):
+    for a, b, n in zip(edges[:-1], edges[1:], counts, strict=True):
         if n <= 0:
             continue
         x0, x1 = sx(float(a)), sx(float(b))

@@ -219,7 +219,7 @@ def _squared_residual(
     """
     square = np.zeros(shading.shape, np.float32)
     signed = np.zeros(shading.shape, np.float32)
-    for c, (plane, rho) in enumerate(zip(planes, albedo)):
+    for c, (plane, rho) in enumerate(zip(planes, albedo, strict=True)):
         r = plane - shading * rho
         if inverse_variance is None:
             square += r * r

@@ -15,12 +15,11 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
-from sqlalchemy import select, text
-from sqlalchemy.orm import Session, selectinload
+from sqlalchemy import text
+from sqlalchemy.orm import Session
 
 from selvedge.catalogue import descriptors, fts
 from selvedge.catalogue.index import CatalogueIndex, SampleCard, current_index
-from selvedge.catalogue.models import Sample, SampleFile
 from selvedge.catalogue.vocabulary import canonical
 from selvedge.errors import InputError
 

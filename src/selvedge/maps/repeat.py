@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from scipy import fft as sfft
@@ -341,7 +342,7 @@ def find_repeat(
         raise ValueError("height has fewer than 16 finite (masked) pixels; nothing to analyse")
     row_taper, col_taper = _taper(H), _taper(W)
     window = np.outer(row_taper, col_taper).astype(np.float32)
-    separable = (row_taper, col_taper)
+    separable: tuple[np.ndarray, np.ndarray] | None = (row_taper, col_taper)
     if not valid.all():
         window *= valid
         separable = None
@@ -493,6 +494,7 @@ def plan_tile(
     if len(shape) < 2:
         raise ValueError(f"shape must be (H, W[, C]), got {shape}")
     H, W = int(shape[0]), int(shape[1])
+    periods: tuple[float, ...]
     if isinstance(repeat, Repeat):
         periods = repeat.period_px
         usable = repeat.confidence >= min_confidence and all(math.isfinite(p) and p > 0 for p in periods)
@@ -501,10 +503,15 @@ def plan_tile(
         if len(periods) != 2:
             raise ValueError(f"repeat must be a Repeat or a pair (px, py), got {repeat!r}")
         usable = all(math.isfinite(p) and p > 0 for p in periods)
-    blends = (blend_px, blend_px) if blend_px is None or np.isscalar(blend_px) else tuple(blend_px)
+    # np.isscalar does not narrow, hence the casts.
+    blends: tuple[int | None, ...]
+    if blend_px is None or np.isscalar(blend_px):
+        blends = (cast("int | None", blend_px),) * 2
+    else:
+        blends = tuple(cast("tuple[int, int]", blend_px))
     if not usable:
         plans = []
-        for extent, blend in zip((W, H), blends):
+        for extent, blend in zip((W, H), blends, strict=True):
             b = max(2, extent // 8) if blend is None else int(blend)
             if extent - b < 2:
                 raise ValueError(f"an extent of {extent} px leaves no tile beside a {b} px blend margin")
@@ -513,7 +520,7 @@ def plan_tile(
     else:
         plans = [
             _axis_plan(p, extent, min_size=int(min_size_px), blend=b, max_residual=float(max_residual_px))
-            for p, extent, b in zip(periods, (W, H), blends)
+            for p, extent, b in zip(periods, (W, H), blends, strict=True)
         ]
     (nx, lx, rx, bx), (ny, ly, ry, by) = plans
     r0 = (H - ly - by) // 2

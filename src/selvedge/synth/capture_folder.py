@@ -89,7 +89,7 @@ def _tilt_slant_texts(direction: np.ndarray) -> tuple[str, str]:
 
 def capture_toml(
     files: list[str],
-    lights: np.ndarray,
+    lights: np.ndarray | NearLights,
     *,
     pixel_size_mm: float,
     color_space: str = "linear",
@@ -143,6 +143,7 @@ def capture_toml(
             pass
         elif near is not None:
             lines.append(f"position = {toml_value([round(float(v), 9) + 0.0 for v in near.positions[k]])}   # mm")
+            assert near.axes is not None and near.anisotropy is not None  # set in NearLights.__post_init__
             default_axis = -near.positions[k] / np.linalg.norm(near.positions[k])
             if not np.allclose(near.axes[k], default_axis, atol=1e-12):
                 lines.append(f"axis = {toml_value([float(v) for v in near.axes[k]])}")
@@ -167,6 +168,7 @@ def capture_toml(
 def _default_metadata(surface: Surface, pixel_size_mm: float) -> dict:
     names = list(surface.colour_names)
     named = bool(names) and not any(name.startswith("#") for name in names)
+    colour: str | None
     if surface.construction == "woven" and len(names) == 2 and names[0] != names[1]:
         colour = f"{names[0]} warp, {names[1]} weft"
     else:
@@ -340,7 +342,7 @@ def write_capture_folder(
     if metadata:
         meta.update(metadata)
     meta = {k: v for k, v in meta.items() if v is not None}
-    dtype = np.uint16 if bit_depth == 16 else np.uint8
+    dtype = np.dtype(np.uint16) if bit_depth == 16 else np.dtype(np.uint8)
 
     rendered = images is None
     effective = {**RENDER_DEFAULTS, **options}
@@ -350,11 +352,12 @@ def write_capture_folder(
                 surface, near if near is not None else L, intensities=E, return_masks=True,
                 pixel_size_mm=pixel_size_mm, progress=progress, **options,
             )
+        assert images is not None  # given, or rendered just above
 
         def save(name: str, linear: np.ndarray) -> None:
             values = linear_to_srgb(linear) if color_space == "srgb" else linear
             if jpeg_quality is not None:
-                write_jpeg(staging / name, quantize(values, np.uint8), quality=jpeg_quality, color_space=color_space)
+                write_jpeg(staging / name, quantize(values, np.dtype(np.uint8)), quality=jpeg_quality, color_space=color_space)
             else:
                 write_png(staging / name, quantize(values, dtype), compression=PNG_COMPRESSION, color_space=color_space)
 
@@ -376,6 +379,7 @@ def write_capture_folder(
 
         truth = staging / "truth"
         truth.mkdir()
+        assert surface.normal is not None  # set in Surface.__post_init__
         write_tiff(truth / "normal.tif", surface.normal.astype(np.float32))
         write_tiff(truth / "height.tif", surface.height.astype(np.float32))
         write_tiff(truth / "albedo.tif", surface.albedo.astype(np.float32))
@@ -394,6 +398,7 @@ def write_capture_folder(
         tilt, slant = tilt_slant_from_direction(L)
         saturated = [_saturated_fraction(images[k]) for k in range(count)]
         px, py = surface.period_px
+        anisotropy = None if near is None else near.anisotropy
         record = {
             "format": "selvedge-synth-truth",
             "version": 1,
@@ -409,7 +414,7 @@ def write_capture_folder(
             "seed": int(surface.seed),
             "yarn_colours": [
                 {"name": name, "srgb": list(rgb), "linear": srgb_to_linear(np.array(rgb)).tolist()}
-                for name, rgb in zip(surface.colour_names, surface.yarn_colours)
+                for name, rgb in zip(surface.colour_names, surface.yarn_colours, strict=True)
             ],
             "structure": dict(surface.info),
             "conventions": {
@@ -430,7 +435,7 @@ def write_capture_folder(
                     "file": files[k],
                     "direction": L[k].tolist(),
                     "position_mm": None if near is None else near.positions[k].tolist(),
-                    "anisotropy": None if near is None else float(near.anisotropy[k]),
+                    "anisotropy": None if anisotropy is None else float(anisotropy[k]),
                     "tilt": float(tilt[k]),
                     "slant": float(slant[k]),
                     "intensity": None if E is None else E[k].tolist(),

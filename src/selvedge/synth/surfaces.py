@@ -163,6 +163,7 @@ class Surface:
 
     def gradients(self) -> tuple[np.ndarray, np.ndarray]:
         """(p, q) = (dz/dx, dz/dy) implied by the normals, float64."""
+        assert self.normal is not None  # set in __post_init__
         n = self.normal.astype(np.float64)
         return -n[..., 0] / n[..., 2], -n[..., 1] / n[..., 2]
 
@@ -524,7 +525,7 @@ def _woven_fields(
 
         gap_colour = 0.35 * colours_lin.mean(axis=0)
         albedo = np.zeros(shape + (3,))
-        for wgt, tone, which in zip(weights[:-1], tones, colour_of):
+        for wgt, tone, which in zip(weights[:-1], tones, colour_of, strict=True):
             albedo += (wgt * np.broadcast_to(tone, shape))[..., None] * colours_lin[which]
         albedo += weights[-1][..., None] * gap_colour
         albedo *= ((1.0 + 0.04 * mottle) * _cavity(height, floor, a + b, CAVITY_WOVEN))[..., None]
@@ -763,7 +764,7 @@ def _knit_fields(
         heights.append(np.full(shape, floor))
         height, weights = _smooth_max(heights, softness)
         tone = weights[-1] * 0.35
-        for wgt, sh in zip(weights[:-1], shade):
+        for wgt, sh in zip(weights[:-1], shade, strict=True):
             tone = tone + wgt * sh
         tone = tone * (1.0 + 0.04 * mottle)
         if rib_wave:
