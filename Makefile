@@ -51,13 +51,15 @@ $(FRONTEND)/index.html: $(FRONTEND_SOURCES) $(NPM_STAMP)
 demo: install
 	$(VENV)/bin/selvedge demo $(DEMO_DIR)
 
-# The front end's unit tests (Vitest) and type check, then the Python tests (tests/browser included: they
-# drive the built front end in Chromium), last so that pytest's summary closes the output. All three run;
-# the target fails if any did.
+# The front end's unit tests (Vitest) and type check, the Python static checks (ruff: pyflakes and bugbear;
+# mypy with the pydantic plugin), then the Python tests (tests/browser included: they drive the built front
+# end in Chromium), last so that pytest's summary closes the output. All run; the target fails if any did.
 test: install
 	@status=0; \
 	npm --prefix $(WEB) test || status=1; \
 	npm --prefix $(WEB) run typecheck || status=1; \
+	$(VENV)/bin/ruff check src tests bench || status=1; \
+	$(VENV)/bin/mypy || status=1; \
 	$(PY) -m pytest -n 2 -q || status=1; \
 	exit $$status
 

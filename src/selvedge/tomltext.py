@@ -29,7 +29,7 @@ def toml_string(text: str) -> str:
     return '"' + "".join(out) + '"'
 
 
-def toml_float(value: float, digits: int | None = None) -> str:
+def toml_float(value: float | np.floating, digits: int | None = None) -> str:
     """A TOML float (rounded to ``digits`` decimals if given); non-finite numbers are refused."""
     value = float(value)
     if not math.isfinite(value):

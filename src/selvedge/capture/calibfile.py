@@ -340,14 +340,26 @@ def read_calibration(path: Path) -> Calibration:
     spheres_doc = doc.get("spheres", [])
     if not isinstance(spheres_doc, list):
         raise InputError(f"{path}: spheres must be a list of [cx, cy, r]")
-    spheres = tuple(tuple(float(v) for v in _vector(s, "each sphere", 3, path)) for s in spheres_doc)
+    spheres: list[tuple[float, float, float]] = []
+    for s in spheres_doc:
+        cx, cy, r = (float(v) for v in _vector(s, "each sphere", 3, path))  # _vector checks the length
+        spheres.append((cx, cy, r))
     colour = doc.get("color_space")
     if colour is not None and colour not in ("srgb", "linear"):
         raise InputError(f"{path}: color_space must be \"srgb\" or \"linear\", got {colour!r}")
     lights = doc.get("light")
     if not isinstance(lights, list) or not lights:
         raise InputError(f"{path}: no [[light]] entries; the file must list one per light")
-    names, dirs, conf, pos, miss, inten, flats, warns, axes, aniso = [], [], [], [], [], [], [], [], [], []
+    names: list[str] = []
+    dirs: list[np.ndarray] = []
+    conf: list[float] = []
+    pos: list[np.ndarray | None] = []
+    miss: list[float] = []
+    inten: list[np.ndarray | None] = []
+    flats: list[Path | None] = []
+    warns: list[tuple[str, ...]] = []
+    axes: list[np.ndarray | None] = []
+    aniso: list[float | None] = []
     for k, light in enumerate(lights):
         where = f"light {k + 1}"
         if not isinstance(light, dict):
@@ -428,12 +440,12 @@ def read_calibration(path: Path) -> Calibration:
         confidence=np.array(conf),
         near=near,
         intensities=np.array(inten) if inten[0] is not None else None,
-        flat_field_files=tuple(flats) if flats[0] is not None else None,
+        flat_field_files=tuple(f for f in flats if f is not None) if flats[0] is not None else None,  # all or none
         pixel_size_mm=pixel,
         camera_distance_mm=camera,
         image_size=(int(size[0]), int(size[1])),
         miss_mm=np.array(miss) if near is not None else None,
-        spheres=spheres,
+        spheres=tuple(spheres),
         warnings=tuple(warns),
         color_space=colour,
     )

@@ -132,7 +132,7 @@ class _Photos:
     def clipped(self, k: int, rows: slice, cols: slice) -> np.ndarray:
         raw = self.images[k][rows, cols]
         c = raw >= self.top
-        return c if c.ndim == 2 else c.any(axis=2)
+        return c if c.ndim == 2 else np.any(c, axis=2)
 
 
 def list_photos(source: Path | Sequence[Path], what: str) -> list[Path]:
@@ -241,8 +241,8 @@ def _load_photos(
         return image, luma.astype(np.float32)
 
     if first.bit_depth in (8, 16):
-        dtype = np.uint8 if first.bit_depth == 8 else np.uint16
-        luts[np.dtype(dtype)] = encoding.decode_lut(dtype, srgb=srgb)
+        code_dtype = np.dtype(np.uint8) if first.bit_depth == 8 else np.dtype(np.uint16)
+        luts[code_dtype] = encoding.decode_lut(code_dtype, srgb=srgb)
     images, overview = [], []
     with ThreadPoolExecutor(_workers()) as pool:
         for k, (image, luma) in enumerate(pool.map(decode, paths)):
@@ -555,7 +555,7 @@ def run_calibration(
         sets.append((second_photos, second_fits))
     geometries = []
     highlights: list[list[sphere_images.Highlight]] = [[] for _ in range(K)]
-    labels = []
+    labels: list[tuple[_Photos, str]] = []
     for index, (ph, fs) in enumerate(sets):
         try:
             geos = [cal.sphere_geometry(f, (H, W), pixel_size_mm=pixel_size_mm, camera_distance_mm=camera_distance_mm,
@@ -679,7 +679,7 @@ def run_calibration(
                 warnings.append(f"the matte sphere's and the card's intensities differ by up to {diff:.0%}; the "
                                 "card's are used (they match its flat fields)")
         intensities = card_intensity
-    all_circles = [tuple(float(v) for v in g.circle) for g in geometries]
+    all_circles = [(float(cx), float(cy), float(r)) for cx, cy, r in (g.circle for g in geometries)]
     created = datetime.now(timezone.utc)
     progress("Writing", 0, 1)
     try:

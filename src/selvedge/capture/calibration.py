@@ -120,6 +120,8 @@ class SphereGeometry:
             v = np.broadcast_to(np.array([0.0, 0.0, 1.0]), n.shape)
             P = None if self.centre_mm is None else self.centre_mm + self.radius_mm * n
             return P, n, v, valid
+        # A perspective sphere is placed in mm (sphere_geometry needs the pixel size for a camera distance).
+        assert self.pixel_size_mm is not None and self.centre_mm is not None and self.radius_mm is not None
         O = np.array([0.0, 0.0, self.camera_distance_mm])
         ground = frame_points_mm(x, y, self.shape, self.pixel_size_mm)
         u = ground - O
@@ -165,7 +167,11 @@ def sphere_geometry(
     -------
     SphereGeometry
     """
-    circle = fit.circle if isinstance(fit, CircleFit) else tuple(float(v) for v in fit)
+    if isinstance(fit, CircleFit):
+        circle = fit.circle
+    else:
+        fx, fy, fr = (float(v) for v in fit)
+        circle = (fx, fy, fr)
     if camera_distance_mm is not None and pixel_size_mm is None:
         raise ValueError("a camera distance needs the pixel size on the swatch plane too (pixel_size_mm)")
     if pixel_size_mm is None:
@@ -187,7 +193,7 @@ def sphere_geometry(
     u = ground - O
     u /= np.linalg.norm(u, axis=1, keepdims=True)
     a_scaled, *_ = np.linalg.lstsq(u, np.ones(len(u)), rcond=None)
-    cos_alpha = 1.0 / np.linalg.norm(a_scaled)
+    cos_alpha = float(1.0 / np.linalg.norm(a_scaled))
     axis = a_scaled * cos_alpha
     sin_alpha = math.sqrt(max(1.0 - cos_alpha**2, 0.0))
     if axis[2] >= 0 or sin_alpha <= 0:

@@ -252,6 +252,7 @@ def render_calibration_report(
         )
     flats_html = ""
     if flat_pngs:
+        assert flat_range is not None  # given with flat_pngs
         low, high = flat_range
         figs = "".join(
             f'<figure><img src="{_uri(png)}" alt="flat field of {_e(lights[k].name)}"><figcaption><strong>'

@@ -141,6 +141,7 @@ class Illumination:
         if self.near is None:
             return self.directions, divisor
         rows, cols = np.divmod(np.arange(r0 * W, r1 * W) if select is None else select + r0 * W, W)
+        assert self.pixel_size_mm is not None  # required with near lights (__post_init__)
         points = pixel_points(rows, cols, self.shape, self.pixel_size_mm)
         lights, falloff = self.near.field(points)
         divisor = falloff[None] if divisor is None else divisor * falloff[None]

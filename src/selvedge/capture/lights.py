@@ -196,6 +196,7 @@ class NearLights:
 
     def light(self, k: int) -> "NearLights":
         """Light ``k`` alone (its field costs K times less memory than all of them)."""
+        assert self.axes is not None and self.anisotropy is not None  # set in __post_init__
         return NearLights(self.positions[k : k + 1], self.axes[k : k + 1], self.anisotropy[k : k + 1])
 
     def central_directions(self) -> np.ndarray:
@@ -226,6 +227,7 @@ class NearLights:
         directions = offset / distance[..., None]
         centre2 = np.einsum("kc,kc->k", self.positions, self.positions)
         falloff = centre2[:, None] / distance2
+        assert self.axes is not None and self.anisotropy is not None  # set in __post_init__
         if np.any(self.anisotropy > 0):
             cos = np.maximum(-np.einsum("knc,kc->kn", directions, self.axes), 0.0)
             cos0 = np.maximum(-(self.central_directions() * self.axes).sum(axis=1), 1e-9)

@@ -170,7 +170,7 @@ def _nice_step(span: float, target: int = 5) -> float:
 def _ticks(lo: float, hi: float, target: int = 5) -> list[float]:
     step = _nice_step(hi - lo, target)
     start = math.ceil(lo / step - 1e-9) * step
-    ticks = []
+    ticks: list[float] = []
     t = start
     while t <= hi + 1e-9 * step and len(ticks) < 50:
         ticks.append(0.0 if abs(t) < step * 1e-9 else t)
@@ -207,20 +207,20 @@ def polar_plot_svg(lights: np.ndarray, names: list[str] | None = None) -> str:
         "angle = tilt counter-clockwise from +x</title>",
         f'<circle class="horizon" cx="{c:g}" cy="{cy:g}" r="{R:g}"/>',
     ]
-    for slant in (30, 60):
-        parts.append(f'<circle class="ring" cx="{c:g}" cy="{cy:g}" r="{R * slant / 90:g}"/>')
+    for ring in (30, 60):
+        parts.append(f'<circle class="ring" cx="{c:g}" cy="{cy:g}" r="{R * ring / 90:g}"/>')
     for deg in range(0, 360, 45):
         a = math.radians(deg)
         parts.append(
             f'<line class="{"axis" if deg % 90 == 0 else "grid"}" x1="{c:g}" y1="{cy:g}" '
             f'x2="{c + R * math.cos(a):.2f}" y2="{cy - R * math.sin(a):.2f}"/>'
         )
-    for slant in (30, 60, 90):
-        r = R * slant / 90
+    for ring in (30, 60, 90):
+        r = R * ring / 90
         a = math.radians(-22.5)  # slant labels below the +x axis, between two spokes
         parts.append(
             f'<text class="muted" x="{c + r * math.cos(a) + 3:.2f}" y="{cy - r * math.sin(a) + 4:.2f}">'
-            f"{slant}°</text>"
+            f"{ring}°</text>"
         )
     # Tilt labels just outside the rim, with the axis names.
     rim = [
@@ -487,7 +487,8 @@ def render_report(
         An image that is not PNG data, or a malformed histogram.
     """
     summary = dict(summary or {})
-    metadata = summary.get("metadata") if isinstance(summary.get("metadata"), dict) else {}
+    metadata_entry = summary.get("metadata")
+    metadata = metadata_entry if isinstance(metadata_entry, dict) else {}
     assessment = _assessment_dict(summary.get("lights_assessment"))
     names = light_names if light_names is not None else summary.get("light_names") or assessment.get("names")
     names = [str(n) for n in names] if names else None

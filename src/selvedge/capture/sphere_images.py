@@ -351,7 +351,7 @@ def find_spheres(images: np.ndarray, *, min_radius: float = 6.0, relative_size: 
     scaled = np.clip(dev / top * 255.0, 0, 255).astype(np.uint8)
     otsu, _ = cv2.threshold(scaled, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
     thr = max(otsu, 255.0 * 0.06 / top)  # at least 6 % from the background
-    mask = (scaled > thr).astype(np.uint8)
+    mask: np.ndarray = (scaled > thr).astype(np.uint8)
     mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
@@ -503,7 +503,7 @@ def find_highlight(
     size = 2 * max(4, int(0.04 * r)) + 1
     dog = smooth - cv2.blur(smooth, (size, size), borderType=cv2.BORDER_REFLECT)
     dog[~disc] = -np.inf
-    iy, ix = np.unravel_index(int(np.argmax(dog)), dog.shape)
+    iy, ix = (int(v) for v in np.unravel_index(int(np.argmax(dog)), dog.shape))
     strength = float(dog[iy, ix])
     # The local background: the median of the search area near the seed.
     half = size + 8

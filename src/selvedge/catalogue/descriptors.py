@@ -150,7 +150,7 @@ def lab_to_hex(lab) -> str:
     return "#" + "".join(f"{int(round(v * 255)):02x}" for v in rgb)
 
 
-def delta_e(lab1, lab2, *, kL: float = 1.0, kC: float = 1.0, kH: float = 1.0) -> np.ndarray:
+def delta_e(lab1, lab2, *, kL: float = 1.0, kC: float = 1.0, kH: float = 1.0) -> np.ndarray | float:
     """CIEDE2000 colour difference, vectorised with broadcasting.
 
     Parameters
@@ -291,7 +291,7 @@ def colour_family(lab):
         (L >= 60.0) & ((h >= 330.0) | (h < 40.0)),
     ]
     grey = np.where(L >= 90.0, "white", np.where(L < 25.0, "black", "grey"))
-    choices = ["black", "white", "beige", grey, "brown", "green", "pink"]
+    choices: list[str | np.ndarray] = ["black", "white", "beige", grey, "brown", "green", "pink"]
     family = np.select(conditions, [np.broadcast_to(c, L.shape) for c in choices], default=by_hue)
     return str(family) if family.ndim == 0 else family.astype(str)
 
@@ -363,15 +363,17 @@ def dominant_colours(
     k = int(min(count, len(lab)))
     criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 100, 0.01)
     cv2.setRNGSeed(int(rng.integers(2**31 - 1)))
-    _, labels, centres = cv2.kmeans(np.ascontiguousarray(lab), k, None, criteria, 3, cv2.KMEANS_PP_CENTERS)
-    weights = np.bincount(labels.ravel(), minlength=k).astype(np.float64)
-    centres = centres.astype(np.float64)
-    keep = weights > 0
-    centres, weights = list(centres[keep]), list(weights[keep])
+    # OpenCV's stubs do not allow bestLabels=None, which the binding accepts (and this call needs).
+    _, labels, found = cv2.kmeans(  # type: ignore[call-overload]
+        np.ascontiguousarray(lab), k, None, criteria, 3, cv2.KMEANS_PP_CENTERS
+    )
+    counts = np.bincount(labels.ravel(), minlength=k).astype(np.float64)
+    keep = counts > 0
+    centres, weights = list(found.astype(np.float64)[keep]), list(counts[keep])
     # Merge near-identical clusters (k above the number of distinct colours).
     while len(centres) > 1:
         stack = np.array(centres)
-        distance = delta_e(stack[:, None, :], stack[None, :, :])
+        distance = np.asarray(delta_e(stack[:, None, :], stack[None, :, :]))
         np.fill_diagonal(distance, np.inf)
         i, j = np.unravel_index(int(np.argmin(distance)), distance.shape)
         if distance[i, j] >= MERGE_DELTA_E:
@@ -398,19 +400,19 @@ def _palette(colours) -> tuple[np.ndarray, np.ndarray]:
     ):
         labs = np.asarray(colours, dtype=np.float64).reshape(-1, 3)
         return labs, np.full(len(labs), 1.0 / len(labs))
-    labs, weights = [], []
+    lab_items, weight_items = [], []
     for item in colours:
         if isinstance(item, Mapping):
-            labs.append(item["lab"])
-            weights.append(item.get("weight", 1.0))
+            lab_items.append(item["lab"])
+            weight_items.append(item.get("weight", 1.0))
         else:
             lab, weight = item
-            labs.append(lab)
-            weights.append(weight)
-    if not labs:
+            lab_items.append(lab)
+            weight_items.append(weight)
+    if not lab_items:
         raise ValueError("a palette needs at least one colour")
-    labs_a = np.asarray(labs, dtype=np.float64).reshape(-1, 3)
-    w = np.asarray(weights, dtype=np.float64)
+    labs_a = np.asarray(lab_items, dtype=np.float64).reshape(-1, 3)
+    w = np.asarray(weight_items, dtype=np.float64)
     if np.any(w < 0) or not w.sum() > 0:
         raise ValueError(f"palette weights must be non-negative and not all zero, got {w.tolist()}")
     return labs_a, w / w.sum()
@@ -438,7 +440,7 @@ def colour_distance(a, b) -> float:
     """
     la, wa = _palette(a)
     lb, wb = _palette(b)
-    d = delta_e(la[:, None, :], lb[None, :, :])  # (Ka, Kb)
+    d = np.asarray(delta_e(la[:, None, :], lb[None, :, :]))  # (Ka, Kb)
     return float(0.5 * (np.dot(wa, d.min(axis=1)) + np.dot(wb, d.min(axis=0))))
 
 
@@ -699,7 +701,7 @@ def surface_descriptor(
 
     # ---- slope: tilt quantiles of the smoothed normals
     everywhere = bool(valid.all())
-    smooth = (n if everywhere else np.where(valid[..., None], n, 0.0)).astype(np.float32)
+    smooth: np.ndarray = (n if everywhere else np.where(valid[..., None], n, 0.0)).astype(np.float32)
     sigma = SLOPE_SMOOTHING_MM / pixel
     if sigma >= 0.3:
         # Normalised convolution inside a mask; the renormalisation below undoes the weight anyway.

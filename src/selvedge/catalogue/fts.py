@@ -79,5 +79,5 @@ def match(session: Session, query: str) -> tuple[str, dict[str, object]] | None:
             {"q": expression},
         )
     clauses = " AND ".join(f"lower(body) LIKE :t{i}" for i in range(len(terms)))
-    params = {f"t{i}": f"%{t}%" for i, t in enumerate(terms)}
+    params: dict[str, object] = {f"t{i}": f"%{t}%" for i, t in enumerate(terms)}
     return (f"SELECT sample_id, 0 AS rank FROM {TABLE} WHERE {clauses}", params)

@@ -13,10 +13,11 @@ from __future__ import annotations
 import gc
 import threading
 from dataclasses import dataclass, field
+from typing import Final, cast
 
 import numpy as np
 from sqlalchemy import select
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import InstrumentedAttribute, Session
 
 from selvedge.catalogue.models import CatalogueState, Sample, SampleFibre, SampleFile, SampleTag
 
@@ -26,7 +27,9 @@ SINGLE = {"construction": Sample.construction, "structure": Sample.structure, "c
 #: Full-text results remembered per catalogue generation (typing a query repeats its prefixes).
 TEXT_CACHE_SIZE = 256
 #: Multi-valued facets: (table, value column).
-MULTI = {"fibre": (SampleFibre, SampleFibre.fibre), "tag": (SampleTag, SampleTag.tag)}
+MULTI: dict[str, tuple[type[SampleFibre] | type[SampleTag], InstrumentedAttribute[str]]] = {
+    "fibre": (SampleFibre, SampleFibre.fibre), "tag": (SampleTag, SampleTag.tag)
+}
 
 
 @dataclass(frozen=True)
@@ -111,8 +114,9 @@ class CatalogueIndex:
         chosen[self.codes_for(facet, values)] = True
         if facet in self.single:
             return chosen[entry.codes]
+        pairs = self.multi[facet]  # the entry above
         mask = np.zeros(self.size, bool)
-        mask[entry.positions[chosen[entry.codes]]] = True
+        mask[pairs.positions[chosen[pairs.codes]]] = True
         return mask
 
     def text_ranks(self, query: str, compute) -> dict[str, float]:
@@ -127,6 +131,7 @@ class CatalogueIndex:
 
     def counts(self, facet: str, mask: np.ndarray) -> list[tuple[str, int]]:
         """(value, samples) for the samples in ``mask``, most first."""
+        entry: Codes | Pairs
         if facet in self.single:
             entry = self.single[facet]
             codes = entry.codes[mask]
@@ -148,7 +153,7 @@ def _encode(values: list[str | None]) -> Codes:
 def change_key(session: Session) -> tuple:
     """What identifies the catalogue's state: its URL and write generation (one indexed read)."""
     generation = session.scalar(select(CatalogueState.generation).where(CatalogueState.id == 1))
-    return (session.get_bind().url.render_as_string(hide_password=True), generation)
+    return (session.get_bind().engine.url.render_as_string(hide_password=True), generation)
 
 
 def build_index(session: Session, key: tuple) -> CatalogueIndex:
@@ -159,7 +164,8 @@ def build_index(session: Session, key: tuple) -> CatalogueIndex:
     ).all()
     ids = [r[0] for r in rows]
     position = {sample_id: k for k, sample_id in enumerate(ids)}
-    single = {name: _encode([r[9 + k] for r in rows]) for k, name in enumerate(SINGLE)}
+    # Columns 9.. are the SINGLE ones, all str | None.
+    single = {name: _encode(cast("list[str | None]", [r[9 + k] for r in rows])) for k, name in enumerate(SINGLE)}
     multi = {}
     for name, (table, column) in MULTI.items():
         pairs = session.execute(select(table.sample_id, column)).all()
@@ -194,7 +200,9 @@ def build_index(session: Session, key: tuple) -> CatalogueIndex:
             select(SampleFile.sample_id, SampleFile.digest, SampleFile.extension).where(SampleFile.role == "thumbnail")
         ).all()
     }
-    construction_at, structure_at, family_at = 9, 10, 11
+    construction_at: Final = 9
+    structure_at: Final = 10
+    family_at: Final = 11
     cards = [
         SampleCard(
             id=r[0], name=r[1], construction=r[construction_at], structure=r[structure_at],
@@ -249,7 +257,7 @@ _caches_lock = threading.Lock()
 
 
 def current_index(session: Session) -> CatalogueIndex:
-    url = session.get_bind().url.render_as_string(hide_password=True)
+    url = session.get_bind().engine.url.render_as_string(hide_password=True)
     with _caches_lock:
         cache = _caches.setdefault(url, IndexCache())
     return cache.get(session)

@@ -5,10 +5,18 @@ key=value`` on the command line and from the API.  :func:`normalise_metadata`
 turns any of them into one dict of known fields with checked types, the
 controlled vocabularies applied (:mod:`selvedge.catalogue.vocabulary`), and
 everything else kept under ``extra``.
+
+Metadata that arrives as JSON text (an upload's ``metadata`` form field, a
+bundle's ``material.json``, a ``.u3m`` file) is untrusted: read it with
+:func:`parse_json_text`, which refuses before parsing anything nested deeper
+than :data:`MAX_JSON_DEPTH` levels or holding oversized numbers, and while
+parsing ``NaN``, ``Infinity`` and numbers that overflow.  Numbers stored are
+always finite; :func:`finite_json` makes older data safe to export.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import re
 from collections.abc import Mapping
@@ -32,6 +40,156 @@ ALIASES = {
 }
 MAX_LIST_ITEMS = 50
 MAX_EXTRA_KEYS = 50
+
+#: Nesting of arrays and objects an untrusted JSON document may have (Selvedge writes at most 5).
+MAX_JSON_DEPTH = 32
+#: Characters in one JSON number (a float's repr is at most 24).
+MAX_JSON_NUMBER_CHARS = 40
+#: Largest integer taken (JavaScript's largest exact integer, so the web page reads it as sent).
+MAX_JSON_INT = 2**53 - 1
+#: Digits of :data:`MAX_JSON_INT`: a longer integer is refused before it is converted.
+MAX_JSON_INT_DIGITS = len(str(MAX_JSON_INT))
+
+#: Units the number fields accept after the number (case and spaces ignored) and their factor to the
+#: field's unit; no unit means the field's own.
+UNITS = {
+    "weight_gsm": {"": 1.0, "gsm": 1.0, "g": 1.0, "g/m2": 1.0, "g/m²": 1.0, "g/m^2": 1.0, "gm2": 1.0, "g/sqm": 1.0,
+                   "oz/yd2": 33.9057475, "oz/yd²": 33.9057475, "oz/sqyd": 33.9057475},
+    "width_cm": {"": 1.0, "cm": 1.0, "mm": 0.1, "m": 100.0, "in": 2.54, "inch": 2.54, "inches": 2.54, '"': 2.54},
+}
+_UNIT_EXAMPLES = {"weight_gsm": "'180', '180 gsm', '180 g/m2' or '5.3 oz/yd2'",
+                  "width_cm": "'150', '150 cm', '1500 mm', '1.5 m' or '59 in'"}
+_QUANTITY = re.compile(r"\s*(?P<number>[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)\s*(?P<unit>.*?)\s*")
+
+
+class JSONLimitError(InputError):
+    """Untrusted JSON over one of the limits (depth, number size) or holding a non-finite number.
+
+    ``detail`` says which limit, for the API's error envelope.
+    """
+
+    def __init__(self, message: str, *, limit: str, maximum: int | None = None) -> None:
+        super().__init__(message)
+        self.detail: dict[str, Any] = {"limit": limit, **({"maximum": maximum} if maximum is not None else {})}
+
+
+# One token of JSON text: a string (possibly unterminated), a bracket, a number-like run, a bare word.
+_JSON_TOKEN = re.compile(r'"(?:[^"\\]++|\\.)*+"?|[\[{]|[\]}]|-?[0-9.][0-9.eE+\-]*|[A-Za-z_]\w*')
+
+
+def _json_number(what: str, token: str, fix: str) -> None:
+    """Refuse a number token that is too long to convert safely (before any conversion)."""
+    shown = token if len(token) <= 24 else f"{token[:12]}…{token[-6:]}"
+    digits = token.lstrip("-")
+    if digits.isdigit() and len(digits) > MAX_JSON_INT_DIGITS:
+        raise JSONLimitError(
+            f"{what} holds an integer of {len(digits):,} digits ({shown}); integers may be at most {MAX_JSON_INT:,} "
+            f"({MAX_JSON_INT_DIGITS} digits), send longer numbers (article numbers, codes) as text", limit="integer",
+            maximum=MAX_JSON_INT)
+    if len(token) > MAX_JSON_NUMBER_CHARS:
+        raise JSONLimitError(
+            f"{what} holds a number of {len(token):,} characters ({shown}); numbers may have at most "
+            f"{MAX_JSON_NUMBER_CHARS}, {fix}", limit="number_chars", maximum=MAX_JSON_NUMBER_CHARS)
+
+
+def _non_finite(what: str, token: str, fix: str) -> JSONLimitError:
+    return JSONLimitError(f"{what} holds {token}, which is not a finite number; JSON has no NaN or Infinity, "
+                          f"{fix}", limit="finite_numbers")
+
+
+def check_json_text(text: str, *, what: str = "metadata", fix: str = "send plain JSON",
+                    max_depth: int = MAX_JSON_DEPTH) -> None:
+    """Refuse, before parsing, JSON text nested more than ``max_depth`` levels or holding oversized
+    numbers, ``NaN`` or ``Infinity``; one pass over the tokens, stopping at the first problem.
+
+    Syntax errors are left to the parser (:func:`parse_json_text`).  ``what`` names the document in
+    messages and ``fix`` ends them with what to do.
+    """
+    depth = 0
+    for match in _JSON_TOKEN.finditer(text):
+        token = match.group()
+        first = token[0]
+        if first == '"':
+            continue
+        if first in "[{":
+            depth += 1
+            if depth > max_depth:
+                raise JSONLimitError(
+                    f"{what} is nested more than {max_depth} levels deep (at character {match.start():,}); "
+                    f"at most {max_depth} levels of arrays and objects are allowed, {fix}", limit="depth", maximum=max_depth)
+        elif first in "]}":
+            depth -= 1
+        elif first in "-.0123456789":
+            _json_number(what, token, fix)
+        elif token in ("NaN", "Infinity"):
+            raise _non_finite(what, "-Infinity" if text[match.start() - 1 : match.start()] == "-" else token, fix)
+
+
+def parse_json_text(text: str, *, what: str = "metadata", fix: str = "send plain JSON",
+                    max_depth: int = MAX_JSON_DEPTH) -> Any:
+    """Untrusted JSON text to Python, refusing with :class:`InputError` (or its
+    :class:`JSONLimitError`) what does not belong in a catalogue.
+
+    Before parsing, :func:`check_json_text` (depth, number sizes, NaN and Infinity); while parsing,
+    integers outside ±:data:`MAX_JSON_INT` and floats that overflow (``1e999``).  Every number
+    returned is finite.
+    """
+
+    def constant(token: str) -> Any:
+        raise _non_finite(what, token, fix)
+
+    def integer(token: str) -> int:
+        _json_number(what, token, fix)
+        value = int(token)
+        if abs(value) > MAX_JSON_INT:
+            raise JSONLimitError(f"{what} holds the integer {token}; integers may be at most {MAX_JSON_INT:,}, send "
+                                 "larger numbers as text", limit="integer", maximum=MAX_JSON_INT)
+        return value
+
+    def real(token: str) -> float:
+        _json_number(what, token, fix)
+        value = float(token)
+        if not math.isfinite(value):
+            raise JSONLimitError(f"{what} holds {token}, which is too large for a number; {fix}",
+                                 limit="finite_numbers")
+        return value
+
+    check_json_text(text, what=what, fix=fix, max_depth=max_depth)
+    try:
+        return json.loads(text, parse_constant=constant, parse_int=integer, parse_float=real)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{what} is not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno}); "
+                         f"{fix}") from None
+    except RecursionError:  # pragma: no cover - the depth is checked first
+        raise JSONLimitError(f"{what} is nested too deeply; {fix}", limit="depth", maximum=max_depth) from None
+
+
+def finite_json(value: Any) -> Any:
+    """``value`` with every non-finite float (NaN, ±inf) replaced by None, for strict JSON exports of
+    data stored before non-finite numbers were refused."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, Mapping):
+        return {key: finite_json(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite_json(item) for item in value]
+    return value
+
+
+def _finite(value: Any) -> float | None:
+    """``value`` as a finite float, or None when it is not a finite number (bools, huge ints included)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    if isinstance(value, int) and abs(value) > MAX_JSON_INT:
+        return None
+    number = float(value)
+    return number if math.isfinite(number) else None
+
+
+def _show(value: Any) -> str:
+    """A value for a message, short even when it is a huge number or a long text."""
+    text = repr(value) if not isinstance(value, int) or abs(value) <= MAX_JSON_INT else "a huge integer"
+    return text if len(text) <= 60 else text[:57] + "..."
 
 _FIBRE_PART = re.compile(r"^\s*(?:(?P<pre>\d+(?:\.\d+)?)\s*%\s*(?P<name1>.+?)|(?P<name2>.+?)\s*(?P<post>\d+(?:\.\d+)?)\s*%)\s*$")
 
@@ -60,15 +218,16 @@ def parse_fibres(value: Any) -> list[dict[str, Any]]:
         for item in value:
             if not isinstance(item, Mapping) or "fibre" not in item or "percent" not in item:
                 raise InputError("fibres: each entry needs 'fibre' and 'percent'")
-            percent = item["percent"]
-            if isinstance(percent, bool) or not isinstance(percent, (int, float)):
-                raise InputError(f"fibres: percent of {item['fibre']!r} must be a number")
-            parts.append((str(item["fibre"]), float(percent)))
+            item_percent = _finite(item["percent"])
+            if item_percent is None:
+                raise InputError(f"fibres: percent of {_show(item['fibre'])} must be a finite number, "
+                                 f"got {_show(item['percent'])}")
+            parts.append((str(item["fibre"]), item_percent))
     else:
         raise InputError("fibres must be text like 'cotton 95%, elastane 5%' or a list of {fibre, percent}")
     if not parts:
         raise InputError("fibres is empty; give at least one fibre")
-    result = []
+    result: list[dict[str, Any]] = []
     for name, percent in parts:
         if not (0 < percent <= 100) or not math.isfinite(percent):
             raise InputError(f"fibres: {name.strip()} {percent:g}% is not a percentage in (0, 100]")
@@ -79,28 +238,56 @@ def parse_fibres(value: Any) -> list[dict[str, Any]]:
     return result
 
 
-def _text(field: str, value: Any) -> str:
-    if not isinstance(value, (str, int, float)) or isinstance(value, bool):
+def _scalar_text(field: str, value: Any) -> str:
+    """Text, or a finite number written as text."""
+    if isinstance(value, str):
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InputError(f"{field} must be text, got {type(value).__name__}")
-    text = " ".join(str(value).split()) if field != "description" else str(value).strip()
+    if _finite(value) is None:
+        raise InputError(f"{field} must be text, got {_show(value)}; send it as a string")
+    return str(value)
+
+
+def _text(field: str, value: Any) -> str:
+    value = _scalar_text(field, value)
+    text = " ".join(value.split()) if field != "description" else value.strip()
     limit = TEXT_FIELDS[field]
     if len(text) > limit:
         raise InputError(f"{field} is {len(text)} characters long; the limit is {limit}")
     return text
 
 
+def parse_quantity(field: str, text: str) -> float:
+    """A number with an optional unit (``"150 cm"``, ``"1.5 m"``, ``"5.3 oz/yd2"``) in the field's unit."""
+    units = UNITS[field]
+    match = _QUANTITY.fullmatch(text) if len(text) <= 100 else None
+    if match is None or len(match.group("number")) > MAX_JSON_NUMBER_CHARS:
+        raise InputError(f"{field} must be a number with an optional unit, e.g. {_UNIT_EXAMPLES[field]}; "
+                         f"got {_show(text)}")
+    unit = re.sub(r"\s+", "", match.group("unit")).lower()
+    if unit not in units:
+        known = ", ".join(u for u in units if u)
+        raise InputError(f"{field}: unit {match.group('unit')!r} is not known; give one of {known} "
+                         f"(or none), e.g. {_UNIT_EXAMPLES[field]}")
+    value = float(match.group("number")) * units[unit]
+    if not math.isfinite(value):
+        raise InputError(f"{field} {match.group('number')} is too large; give a real value")
+    return value
+
+
 def _number(field: str, value: Any) -> float:
     if isinstance(value, str):
-        try:
-            value = float(value.strip().rstrip("gsmcm ").strip() or "x")
-        except ValueError:
-            raise InputError(f"{field} must be a number, got {value!r}") from None
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise InputError(f"{field} must be a number, got {value!r}")
+        number = parse_quantity(field, value)
+    else:
+        finite = _finite(value)
+        if finite is None:
+            raise InputError(f"{field} must be a finite number, got {_show(value)}")
+        number = finite
     low, high = NUMBER_FIELDS[field]
-    if not low <= value <= high:
-        raise InputError(f"{field} {value:g} is out of range; give a value from {low:g} to {high:g}")
-    return float(value)
+    if not low <= number <= high:
+        raise InputError(f"{field} {number:g} is out of range; give a value from {low:g} to {high:g}")
+    return number
 
 
 def _string_list(field: str, value: Any) -> list[str]:
@@ -110,8 +297,9 @@ def _string_list(field: str, value: Any) -> list[str]:
     cleaned = []
     for item in items:
         if not isinstance(item, (str, int, float)) or isinstance(item, bool):
-            raise InputError(f"{field}: {item!r} is not text")
-        text = " ".join(str(item).split()).lower() if field == "tags" else " ".join(str(item).split())
+            raise InputError(f"{field}: {_show(item)} is not text")
+        item = _scalar_text(field, item)
+        text = " ".join(item.split()).lower() if field == "tags" else " ".join(item.split())
         if text and text not in cleaned:
             if len(text) > 60:
                 raise InputError(f"{field}: {text[:20]!r}… is longer than 60 characters")
@@ -170,16 +358,29 @@ def normalise_metadata(raw: Mapping[str, Any], *, allow_extra: bool = True) -> d
     return result
 
 
-def _extra_value(key: str, value: Any) -> Any:
-    if isinstance(value, (bool, int, float)) and not (isinstance(value, float) and not math.isfinite(value)):
-        return value
+def _extra_scalar(key: str, value: Any) -> bool:
+    """Whether ``value`` may be stored under ``extra`` (text, bool, finite number); refuses the rest
+    that looks like one (non-finite and huge numbers, long text)."""
+    if isinstance(value, bool):
+        return True
+    if isinstance(value, (int, float)):
+        if _finite(value) is None:
+            raise InputError(f"metadata {_show(key)} is {_show(value)}; numbers must be finite and at most "
+                             f"{MAX_JSON_INT:,} (send other values as text)")
+        return True
     if isinstance(value, str):
         if len(value) > 2000:
-            raise InputError(f"metadata {key!r} is longer than 2000 characters")
+            raise InputError(f"metadata {_show(key)} is longer than 2000 characters")
+        return True
+    return False
+
+
+def _extra_value(key: str, value: Any) -> Any:
+    if _extra_scalar(key, value):
         return value
-    if isinstance(value, list) and all(isinstance(v, (str, int, float, bool)) for v in value) and len(value) <= 50:
+    if isinstance(value, list) and len(value) <= 50 and all(_extra_scalar(key, v) for v in value):
         return list(value)
-    raise InputError(f"metadata {key!r} must be text, a number, a boolean or a short list of them")
+    raise InputError(f"metadata {_show(key)} must be text, a number, a boolean or a short list of them")
 
 
 def parse_meta_options(options: list[str]) -> dict[str, str]:

@@ -128,14 +128,16 @@ def parse_query(params: Mapping[str, Iterable[str]] | Iterable[tuple[str, str]])
     for low, high in (("weight_min", "weight_max"), ("width_min", "width_max")):
         if low in ranges and high in ranges and ranges[low] > ranges[high]:
             raise InputError(f"{low} ({ranges[low]:g}) is above {high} ({ranges[high]:g}); swap them")
-    colour_lab = colour_hex = None
+    colour_lab: tuple[float, float, float] | None = None
+    colour_hex: str | None = None
     if "color" in grouped:
         raw = _one("color", grouped["color"])
         match = _HEX.match(raw)
         if not match:
             raise InputError(f"color must be a hex colour like 1f3a5f or #1f3a5f, got {raw!r}")
         colour_hex = "#" + match.group(1).lower()
-        colour_lab = tuple(float(v) for v in descriptors.hex_to_lab(colour_hex))
+        lightness, green_red, blue_yellow = (float(v) for v in descriptors.hex_to_lab(colour_hex))  # shape (3,)
+        colour_lab = (lightness, green_red, blue_yellow)
     sort = None
     if "sort" in grouped:
         sort = _one("sort", grouped["sort"])
@@ -169,15 +171,16 @@ def _text_ranks(session: Session, index: CatalogueIndex, query: SearchQuery) -> 
     """Full-text matches (sample id → rank, lower is better), or None without a query."""
     if not query.q:
         return None
+    q = query.q
 
     def compute() -> dict[str, float]:
-        matched = fts.match(session, query.q)
+        matched = fts.match(session, q)
         if matched is None:
             return {}
         sql, params = matched
         return {sample_id: float(rank) for sample_id, rank in session.execute(text(sql), params).all()}
 
-    return index.text_ranks(" ".join(fts.words(query.q)), compute)
+    return index.text_ranks(" ".join(fts.words(q)), compute)
 
 
 def _masks(index: CatalogueIndex, query: SearchQuery, ranks: dict[str, float] | None) -> dict[str, np.ndarray]:
@@ -189,12 +192,12 @@ def _masks(index: CatalogueIndex, query: SearchQuery, ranks: dict[str, float] | 
         text_mask = np.zeros(index.size, bool)
         text_mask[[index.position[i] for i in ranks if i in index.position]] = True
         masks["q"] = text_mask
-    for name, values in (("weight", index.weight), ("width", index.width)):
+    for name, column in (("weight", index.weight), ("width", index.width)):
         low, high = query.ranges.get(f"{name}_min"), query.ranges.get(f"{name}_max")
         if low is None and high is None:
             continue
         with np.errstate(invalid="ignore"):  # unknown (NaN) values fall outside every range
-            inside = (values >= (low if low is not None else -np.inf)) & (values <= (high if high is not None else np.inf))
+            inside = (column >= (low if low is not None else -np.inf)) & (column <= (high if high is not None else np.inf))
         masks[name] = inside
     return masks
 

@@ -6,7 +6,9 @@ that says what to fix, anything that is not a plain zip of one capture folder:
 * not a zip, encrypted entries, compression methods other than stored,
   deflate, bzip2 and LZMA;
 * entry names that are absolute, hold ``..``, a drive letter, a backslash,
-  control characters, or that repeat (case-insensitively) another entry;
+  control characters, that are longer than :data:`MAX_NAME_BYTES` per
+  component or :data:`MAX_ENTRY_NAME_BYTES` in all (UTF-8), or that repeat
+  (case-insensitively) another entry;
   symbolic links and other special files (from the Unix mode in
   ``external_attr``); entries whose data overlaps another's;
 * zip bombs: a declared expanded size over :attr:`UploadLimits.max_expanded_bytes`
@@ -69,6 +71,10 @@ COMPRESSION_METHODS = {zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED, zipfile.ZIP_BZI
 #: Entries smaller than this are not held to the compression-ratio limit (a
 #: short text file of spaces compresses very well and harms nobody).
 RATIO_FLOOR_BYTES = 1 * MiB
+#: Bytes (UTF-8) of one component of an entry name: a file or folder name, as file systems allow (NAME_MAX).
+MAX_NAME_BYTES = 255
+#: Bytes (UTF-8) of a whole entry name (a capture nests two levels, a U3MA a few).
+MAX_ENTRY_NAME_BYTES = 1024
 
 _DRIVE = re.compile(r"^[A-Za-z]:")
 _CONTROL = re.compile(r"[\x00-\x1f\x7f]")
@@ -131,7 +137,16 @@ def _check_name(name: str) -> tuple[str, ...]:
         raise InputError(f"zip entry {shown!r} has a backslash in its name; re-create the zip with '/' separators")
     if name.startswith("/") or _DRIVE.match(name):
         raise InputError(f"zip entry {shown!r} has an absolute path; re-create the zip with relative paths")
+    size = len(name.encode("utf-8", "surrogatepass"))
+    if size > MAX_ENTRY_NAME_BYTES:
+        raise InputError(f"zip entry {shown!r} has a name of {size:,} bytes; entry names may be at most "
+                         f"{MAX_ENTRY_NAME_BYTES:,} bytes, shorten it")
     parts = tuple(p for p in name.rstrip("/").split("/"))
+    for part in parts:
+        size = len(part.encode("utf-8", "surrogatepass"))
+        if size > MAX_NAME_BYTES:
+            raise InputError(f"zip entry {shown!r} has a file or folder name of {size:,} bytes; names may be at "
+                             f"most {MAX_NAME_BYTES} bytes (UTF-8), rename it")
     if any(p == ".." for p in parts):
         raise InputError(f"zip entry {shown!r} points outside the archive ('..'); remove it")
     if any(p in ("", ".") for p in parts):
@@ -335,8 +350,8 @@ def _extract_entry(
     shown = _display(info.filename)
     written = 0
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_BINARY", 0)
-    fd = os.open(target, flags, 0o644)
     try:
+        fd = os.open(target, flags, 0o644)
         with os.fdopen(fd, "wb") as out, archive.open(info) as source:
             while chunk := source.read(MiB):
                 written += len(chunk)

@@ -31,6 +31,7 @@ import numpy as np
 import tifffile
 
 from selvedge import __version__
+from selvedge.catalogue.metadata import finite_json, parse_json_text
 from selvedge.errors import InputError
 from selvedge.files import atomic_file
 from selvedge.interchange.material import Material, normal_directx, roughness_from_gloss
@@ -66,9 +67,10 @@ def bundle_files(material: Material) -> tuple[dict[str, bytes], dict[str, Any]]:
     }
     if albedo.shape[2] == 4:
         jobs["alpha.png"] = lambda: encode_png(np.ascontiguousarray(albedo[..., 3]))
-    if material.gloss is not None:
-        jobs["gloss.png"] = lambda: encode_png(material.gloss)
-        jobs["roughness.png"] = lambda: encode_png(roughness_from_gloss(material.gloss, material.gloss.shape))
+    gloss = material.gloss
+    if gloss is not None:
+        jobs["gloss.png"] = lambda: encode_png(gloss)
+        jobs["roughness.png"] = lambda: encode_png(roughness_from_gloss(gloss, gloss.shape))
     # The encoders release the GIL: one thread per core (16-bit 2048² PNGs take ~0.4 s each).
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
         futures = {name: pool.submit(job) for name, job in jobs.items()}
@@ -88,9 +90,18 @@ def bundle_files(material: Material) -> tuple[dict[str, bytes], dict[str, Any]]:
         "seamless": material.repeat_mm is not None,
         "height_range_mm": list(height_range),
         "files": {name: DESCRIPTIONS[name] for name in files},
-        "metadata": material.metadata,
+        "metadata": finite_json(material.metadata),  # strict JSON even for data stored before NaN was refused
     }
     return files, document
+
+
+def _json_text(document: dict[str, Any]) -> str:
+    """material.json as strict JSON: a NaN or infinity is an error here, never a bare ``NaN`` in the file."""
+    try:
+        return json.dumps(document, indent=2, ensure_ascii=False, allow_nan=False)
+    except ValueError:
+        raise InputError("the material has a NaN or infinite value where material.json needs a number; check "
+                         "its pixel size and height range") from None
 
 
 def _tiff_bytes(image: np.ndarray) -> bytes:
@@ -137,8 +148,7 @@ def write_bundle(material: Material, path: Path) -> Path:
     files, document = bundle_files(material)
     with atomic_file(Path(path)) as staging:
         with zipfile.ZipFile(staging, "w") as archive:
-            archive.writestr("material.json", json.dumps(document, indent=2, ensure_ascii=False),
-                             compress_type=zipfile.ZIP_DEFLATED)
+            archive.writestr("material.json", _json_text(document), compress_type=zipfile.ZIP_DEFLATED)
             archive.writestr("README.txt", _readme(document), compress_type=zipfile.ZIP_DEFLATED)
             # PNGs are deflated already and float TIFF barely shrinks (a few %, for a second of CPU at
             # 2048²): the maps are stored as they are.
@@ -161,9 +171,11 @@ def read_bundle_folder(folder: Path) -> Material:
     if "material.json" not in present:
         raise InputError("the archive has no material.json; it is not a Selvedge map bundle")
     try:
-        document = json.loads((folder / "material.json").read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"material.json is not valid JSON ({exc}); re-export the bundle") from None
+        text = (folder / "material.json").read_bytes().decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise InputError("material.json is not UTF-8 text; re-export the bundle") from None
+    # Depth, number sizes and NaN/Infinity are refused before and while parsing: every number is finite.
+    document = parse_json_text(text, what="material.json", fix="re-export the bundle")
     if not isinstance(document, dict) or document.get("format") != FORMAT:
         raise InputError(f"material.json does not describe a {FORMAT}; export the bundle from Selvedge")
     if document.get("version") != VERSION:
@@ -199,16 +211,19 @@ def read_bundle_folder(folder: Path) -> Material:
     elif "height.png" in present:
         value_range = document.get("height_range_mm")
         if not (isinstance(value_range, list) and len(value_range) == 2
-                and all(isinstance(v, (int, float)) for v in value_range)):
+                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value_range)):
             raise InputError("height.png needs height_range_mm (two numbers) in material.json")
         height = decode_height(image("height.png", dtype=np.uint16, channels=None), (value_range[0], value_range[1]))
     else:
         height = np.zeros(normal.shape[:2], np.float32)
     repeat = document.get("repeat_mm")
+    if repeat is not None and not (isinstance(repeat, list) and len(repeat) == 2 and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in repeat)):
+        raise InputError("material.json's repeat_mm must be two numbers (mm) or null; re-export the bundle")
     metadata = document.get("metadata")
     return Material(
         albedo=albedo, normal=normal, height=height, gloss=gloss, pixel_size_mm=float(pixel_size),
-        repeat_mm=(float(repeat[0]), float(repeat[1])) if isinstance(repeat, list) and len(repeat) == 2 else None,
+        repeat_mm=(float(repeat[0]), float(repeat[1])) if repeat is not None else None,
         metadata=metadata if isinstance(metadata, dict) else {},
     )
 

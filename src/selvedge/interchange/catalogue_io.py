@@ -6,7 +6,7 @@ import json
 import shutil
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -78,14 +78,17 @@ def material_from_sample(catalogue: Catalogue, sample_id: str, *, tile: bool = F
 def _recorded_repeat(facts: dict | None) -> repeat.Repeat | None:
     """The repeat the ingest found, from what it recorded (so the tile is the catalogue's own, and the
     autocorrelation over the whole map is not computed again)."""
+    if facts is None:
+        return None
     try:
-        period = tuple(float(v) for v in facts["period_px"])
+        # The ingest records pairs.
+        period = cast("tuple[float, float]", tuple(float(v) for v in facts["period_px"]))
         confidence = float(facts["confidence"])
     except (KeyError, TypeError, ValueError):
         return None
     period_mm = facts.get("period_mm")
     return repeat.Repeat(period_px=period, confidence=confidence,
-                         period_mm=tuple(float(v) for v in period_mm) if period_mm else None)
+                         period_mm=cast("tuple[float, float]", tuple(float(v) for v in period_mm)) if period_mm else None)
 
 
 def _tile_material(albedo, normal, height, gloss, pixel_size, metadata, sample_id, facts) -> Material:
@@ -146,7 +149,7 @@ def write_material_maps(material: Material, folder: Path) -> None:
     write_tiff(folder / "height.tif", height_px)
     write_png(folder / "gloss.png", gloss)
     width, height = material.size_px
-    record = {
+    record: dict[str, Any] = {
         "method": "import",
         "integration": None,
         "pixel_size_mm": pixel_size,

@@ -51,7 +51,7 @@ import struct
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -191,7 +191,8 @@ def write_glb(material: Material, path: Path | str, *, size_mm: float | Sequence
 def _swatch_size(size_mm: float | Sequence[float] | None) -> tuple[float, float]:
     if size_mm is None:
         return SWATCH_MM, SWATCH_MM
-    values = (size_mm, size_mm) if np.isscalar(size_mm) else tuple(size_mm)
+    # np.isscalar does not narrow out float, hence the cast; float() below checks every value.
+    values: tuple[Any, ...] = (size_mm, size_mm) if np.isscalar(size_mm) else tuple(cast("Sequence[float]", size_mm))
     try:
         width, height = (float(v) for v in values)
     except (TypeError, ValueError):

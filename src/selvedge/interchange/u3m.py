@@ -69,7 +69,7 @@ import numpy as np
 
 from selvedge import __version__
 from selvedge.catalogue import uploads
-from selvedge.catalogue.metadata import normalise_metadata
+from selvedge.catalogue.metadata import finite_json, normalise_metadata, parse_json_text
 from selvedge.catalogue.uploads import UploadLimits
 from selvedge.catalogue.vocabulary import canonical
 from selvedge.errors import InputError
@@ -222,7 +222,7 @@ def _mean_colour(albedo: np.ndarray) -> dict:
     means = []
     for c in range(3):
         channel = albedo[..., c] if mask is None else albedo[..., c][mask]
-        means.append(float(encoding.linear_to_srgb(np.float32(_mean_code(channel, table)))))
+        means.append(float(encoding.linear_to_srgb(np.asarray(np.float32(_mean_code(channel, table))))))
     return {"r": _unit(means[0]), "g": _unit(means[1]), "b": _unit(means[2])}
 
 
@@ -259,7 +259,11 @@ def _displacement_codes(height: np.ndarray, offset: float, factor: float, mean: 
 def _roughness(material: Material) -> np.ndarray | None:
     if material.gloss is None:
         return None
-    return roughness_from_gloss(material.gloss, material.gloss.shape, matte=MATTE_ROUGHNESS, gloss_effect=GLOSS_EFFECT)
+    return _roughness_from(material.gloss)
+
+
+def _roughness_from(gloss: np.ndarray) -> np.ndarray:
+    return roughness_from_gloss(gloss, gloss.shape, matte=MATTE_ROUGHNESS, gloss_effect=GLOSS_EFFECT)
 
 
 def _check_texture_paths(texture_paths: Mapping[str, str]) -> dict[str, str]:
@@ -294,11 +298,15 @@ def _composition(fibres: Any) -> dict | None:
     parts = []
     for item in fibres:
         if not isinstance(item, Mapping) or "fibre" not in item:
-            raise ValueError(f"metadata fibres entries must be {{'fibre', 'percent'}} mappings, got {item!r}")
+            raise InputError(f"metadata fibres entries must be {{'fibre', 'percent'}} mappings, got {item!r}; fix "
+                             "the sample's fibres")
         percent = item.get("percent")
-        if isinstance(percent, bool) or not isinstance(percent, (int, float)) or not percent > 0:
-            raise ValueError(f"fibre {item['fibre']!r} needs a positive percent, got {percent!r}")
-        parts.append((_enum_entry("fibre", item["fibre"]), float(percent)))
+        if isinstance(percent, bool) or not isinstance(percent, (int, float)) or not 0 < percent < math.inf:
+            raise InputError(f"fibre {item['fibre']!r} needs a positive percent, got {percent!r}; fix the "
+                             "sample's fibres")
+        entry = _enum_entry("fibre", item["fibre"])
+        assert entry is not None, f"fibre {item['fibre']!r} is blank; normalised metadata has named fibres"
+        parts.append((entry, float(percent)))
     total = sum(percent for _, percent in parts)
     return {"parts": [{"ratio": percent / total, **entry} for entry, percent in parts]}
 
@@ -307,7 +315,8 @@ def _physics(metadata: Mapping[str, Any]) -> dict:
     weight = metadata.get("weight_gsm")
     return {
         "thickness": None,
-        "weight": float(weight) if isinstance(weight, (int, float)) and not isinstance(weight, bool) else None,
+        "weight": float(weight) if isinstance(weight, (int, float)) and not isinstance(weight, bool)
+        and 0 < weight < math.inf else None,
         "composition": _composition(metadata.get("fibres")),
         "devices": {"fab": "null"},
         "material_type": _enum_entry("construction", metadata.get("construction")),
@@ -319,8 +328,8 @@ def _physics(metadata: Mapping[str, Any]) -> dict:
 _COMMON_FIELDS = frozenset({"name", "description", "id", "weight_gsm", "fibres", "construction", "structure"})
 
 
-def _custom(material: Material) -> dict:
-    rest = {key: value for key, value in material.metadata.items()
+def _custom(material: Material, metadata: Mapping[str, Any]) -> dict:
+    rest = {key: value for key, value in metadata.items()
             if key not in _COMMON_FIELDS and value not in (None, "", [], {})}
     width, height_px = material.size_px
     return {
@@ -419,7 +428,7 @@ def u3m_document(
         "preview": preview,
     }
     when = _utc(created).isoformat()
-    metadata = material.metadata
+    metadata = finite_json(material.metadata)  # strict JSON even for data stored before NaN was refused
     description = metadata.get("description")
     return {
         "schema": SCHEMA_VERSION,
@@ -435,7 +444,7 @@ def u3m_document(
             "physics": _physics(metadata),
             "metadata": None,
         },
-        "custom": {CUSTOM_KEY: _custom(material)},
+        "custom": {CUSTOM_KEY: _custom(material, metadata)},
     }
 
 
@@ -458,8 +467,9 @@ def _texture_files(material: Material, stem: str) -> tuple[dict[str, bytes], dic
     if height is not None:
         jobs["displacement"] = (f"{folder}/{stem}_displacement.png",
                                 lambda: _rgb(_displacement_codes(material.height, *height)))
-    if material.gloss is not None:
-        jobs["roughness"] = (f"{folder}/{stem}_roughness.png", lambda: _rgb(_roughness(material)))
+    gloss = material.gloss
+    if gloss is not None:
+        jobs["roughness"] = (f"{folder}/{stem}_roughness.png", lambda: _rgb(_roughness_from(gloss)))
 
     def encode(item: tuple[str, Callable[[], np.ndarray]]) -> tuple[str, bytes]:
         path, make = item
@@ -475,7 +485,7 @@ def _json_bytes(document: dict) -> bytes:
     try:
         text = json.dumps(document, indent=2, ensure_ascii=False, allow_nan=False)
     except ValueError:
-        raise ValueError("the material has a NaN or infinite value where U3M needs a number; check its maps "
+        raise InputError("the material has a NaN or infinite value where U3M needs a number; check its maps "
                          "and pixel size") from None
     return (text + "\n").encode("utf-8")
 
@@ -593,7 +603,7 @@ def write_u3ma_archive(out: BinaryIO, members: list[tuple[str, bytes | None, boo
             raise ValueError(f"U3MA entry name {name!r} repeats; names must be unique")
         seen.add(name.casefold())
         encoded_name = name.encode("utf-8")
-        if is_dir:
+        if data is None:
             payload, method, crc, size = b"", 0, 0, 0
         else:
             crc, size, payload, method = zlib.crc32(data), len(data), data, 0
@@ -665,14 +675,10 @@ class _Archive:
         self._extract(entry, target)
         try:
             text = target.read_bytes().decode("utf-8-sig")
-            document = json.loads(text, parse_constant=_refuse_constant)
         except UnicodeDecodeError:
             raise InputError(f"{name} is not UTF-8 text; a .u3m file is JSON in UTF-8") from None
-        except json.JSONDecodeError as exc:
-            raise InputError(f"{name} is not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno}); "
-                             "export the material again") from None
-        except (ValueError, RecursionError) as exc:
-            raise InputError(f"{name} is not usable JSON ({exc}); export the material again") from None
+        # Depth, number sizes, NaN and Infinity are refused before and while parsing: every number is finite.
+        document = parse_json_text(text, what=name, fix="export the material again")
         return name, document
 
     def image(self, base: PurePosixPath, reference: Any, where: str) -> tuple[np.ndarray, str]:
@@ -707,10 +713,6 @@ class _Archive:
         target.unlink()
         self.decoded[key] = array
         return array, name
-
-
-def _refuse_constant(value: str) -> None:
-    raise ValueError(f"{value} is not a JSON number")
 
 
 def _mapping(value: Any, where: str) -> dict:
@@ -816,7 +818,7 @@ class _Maps:
                 f"the {key} map {name!r} is {array.shape[1]} x {array.shape[0]} px but the normal map "
                 f"{self.normal_name!r} is {self.shape[1]} x {self.shape[0]} px; all maps must have one size "
                 "(export them at one resolution)")
-        if any(abs(a - b) > 0.01 * b for a, b in zip(size_mm, self.size_mm)):
+        if any(abs(a - b) > 0.01 * b for a, b in zip(size_mm, self.size_mm, strict=False)):
             raise InputError(
                 f"{where}.texture.image covers {size_mm[0]:g} x {size_mm[1]:g} mm but the normal map covers "
                 f"{self.size_mm[0]:g} x {self.size_mm[1]:g} mm; all maps must cover one area")
@@ -895,6 +897,7 @@ def _basecolor(maps: _Maps) -> np.ndarray:
     if mode in _IDENTITY and bool(np.all(factor == _IDENTITY[mode])):
         return np.ascontiguousarray(rgb)
     table = encoding.decode_lut(np.uint8, srgb=True)
+    assert table is not None, "uint8 is an integer type: it always has a table"
     blended = _blend(table[rgb], encoding.srgb_to_linear(factor), str(mode), where)
     return encoding.linear_to_srgb8(np.clip(blended, 0.0, 1.0))
 
@@ -916,7 +919,8 @@ def _import_metadata(material: dict, custom: dict) -> dict[str, Any]:
     description = material.get("description")
     if isinstance(description, str) and description.strip():
         raw["description"] = description
-    physics = material.get("physics") if isinstance(material.get("physics"), dict) else {}
+    physics_value = material.get("physics")
+    physics = physics_value if isinstance(physics_value, dict) else {}
     weight = physics.get("weight")
     if isinstance(weight, (int, float)) and not isinstance(weight, bool) and weight > 0:
         raw["weight_gsm"] = weight
@@ -1022,8 +1026,10 @@ def _material_from_document(archive: _Archive, base: PurePosixPath, document: An
     if abs(pixel_x - pixel_y) > 0.01 * max(pixel_x, pixel_y):
         raise InputError(f"the normal map is {cols} x {rows} px over {width_mm:g} x {height_mm:g} mm: its pixels are "
                          f"not square ({pixel_x:.4g} x {pixel_y:.4g} mm); Selvedge maps need square pixels")
-    mapping = custom.get("maps") if isinstance(custom.get("maps"), dict) else {}
-    rough = mapping.get("roughness_from_gloss") if isinstance(mapping.get("roughness_from_gloss"), dict) else {}
+    maps_value = custom.get("maps")
+    mapping = maps_value if isinstance(maps_value, dict) else {}
+    rough_value = mapping.get("roughness_from_gloss")
+    rough = rough_value if isinstance(rough_value, dict) else {}
     matte = rough.get("matte", MATTE_ROUGHNESS)
     effect = rough.get("gloss_effect", GLOSS_EFFECT)
     if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and 0 < v <= 1 for v in (matte, effect)):

@@ -250,6 +250,7 @@ def _classify_icc(profile: bytes) -> ColorSpaceTag | None:
     name = _icc_description(tags[b"desc"]) if b"desc" in tags else None
     label = "ICC profile" + (f" '{name}'" if name else "")
 
+    trc_names: tuple[bytes, ...]
     if data_space == b"GRAY":
         trc_names = (b"kTRC",)
     elif data_space == b"RGB ":
@@ -264,7 +265,7 @@ def _classify_icc(profile: bytes) -> ColorSpaceTag | None:
         if name and "srgb" in name.lower():
             return ColorSpaceTag(SRGB, label, name)
         return ColorSpaceTag(None, f"{label} without tone curves", name)
-    kinds = {_curve_kind(curve) for curve in curves}
+    kinds = {_curve_kind(curve) for curve in curves if curve is not None}
     if len(kinds) > 1:
         return ColorSpaceTag(None, f"{label} with different curves per channel", name)
     (kind,) = kinds

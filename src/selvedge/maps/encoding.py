@@ -25,7 +25,7 @@ def linear_to_srgb(values: np.ndarray) -> np.ndarray:
     return np.where(v <= 0.0031308, v * 12.92, 1.055 * np.power(v, 1 / 2.4) - 0.055).astype(np.float32)
 
 
-def decode_lut(dtype: np.dtype, *, srgb: bool = False) -> np.ndarray | None:
+def decode_lut(dtype: type[np.generic] | np.dtype, *, srgb: bool = False) -> np.ndarray | None:
     """Table mapping every integer code of ``dtype`` to linear float32.
 
     Indexing the table is far faster than evaluating the sRGB curve per
@@ -39,7 +39,7 @@ def decode_lut(dtype: np.dtype, *, srgb: bool = False) -> np.ndarray | None:
     return srgb_to_linear(codes) if srgb else codes
 
 
-def quantize(values: np.ndarray, dtype: np.dtype) -> np.ndarray:
+def quantize(values: np.ndarray, dtype: type[np.unsignedinteger] | np.dtype) -> np.ndarray:
     """Round values in [0, 1] to the integer type ``dtype`` (clipping first; NaN becomes 0)."""
     top = np.float32(np.iinfo(dtype).max)
     scaled = np.multiply(values, top, dtype=np.float32)
@@ -59,8 +59,8 @@ def linear_to_srgb8(values: np.ndarray) -> np.ndarray:
     global _SRGB8_FROM_LINEAR16
     if _SRGB8_FROM_LINEAR16 is None:
         codes = np.arange(65536, dtype=np.float32) / 65535.0
-        _SRGB8_FROM_LINEAR16 = quantize(linear_to_srgb(codes), np.uint8)
-    return _SRGB8_FROM_LINEAR16[quantize(values, np.uint16)]
+        _SRGB8_FROM_LINEAR16 = quantize(linear_to_srgb(codes), np.dtype(np.uint8))
+    return _SRGB8_FROM_LINEAR16[quantize(values, np.dtype(np.uint16))]
 
 
 def encode_normals(normals: np.ndarray, *, mask: np.ndarray | None = None, dtype=np.uint16) -> np.ndarray:
@@ -84,6 +84,7 @@ def decode_normals(image: np.ndarray) -> np.ndarray:
     if image.ndim != 3 or image.shape[2] < 3:
         raise ValueError(f"a normal map must be RGB with shape (H, W, 3), got {image.shape}")
     image = image[..., :3]
+    values: np.ndarray
     if image.dtype.kind == "f":
         values = image.astype(np.float32)
     else:
@@ -92,8 +93,8 @@ def decode_normals(image: np.ndarray) -> np.ndarray:
     length = np.linalg.norm(normals, axis=2, keepdims=True)
     empty = (~np.any(image, axis=2))[..., None] | (length < 1e-6)
     with np.errstate(invalid="ignore", divide="ignore"):
-        normals = np.where(empty, np.nan, normals / length)
-    return normals.astype(np.float32)
+        unit = np.where(empty, np.nan, normals / length)
+    return unit.astype(np.float32)
 
 
 def encode_height(height: np.ndarray, *, mask: np.ndarray | None = None) -> tuple[np.ndarray, tuple[float, float]]:

@@ -60,7 +60,7 @@ def resize_normals(normal_rgba: np.ndarray, longest: int) -> np.ndarray:
         return small
     n = small[..., :3].astype(np.float32) / 127.5 - 1.0
     n /= np.maximum(np.linalg.norm(n, axis=2, keepdims=True), 1e-6)
-    rgb = encoding.quantize((n + 1.0) * 0.5, np.uint8)
+    rgb = encoding.quantize((n + 1.0) * 0.5, np.dtype(np.uint8))
     return np.dstack([rgb, small[..., 3]]) if small.shape[2] == 4 else rgb
 
 
@@ -102,6 +102,6 @@ def photo_for_web(image: np.ndarray, *, srgb: bool, size: int = PHOTO_WEB_SIZE) 
     top = 255.0 if small.dtype == np.uint8 else 65535.0 if small.dtype == np.uint16 else 1.0
     values = small.astype(np.float32) / top
     if srgb:
-        return encoding.quantize(values, np.uint8)
+        return encoding.quantize(values, np.dtype(np.uint8))
     white = float(np.percentile(values, 99.5)) or 1.0
     return encoding.linear_to_srgb8(values / white)

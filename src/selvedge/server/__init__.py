@@ -28,13 +28,15 @@ def run(settings: Settings | None = None) -> None:
 
     import uvicorn
 
+    from selvedge.server import errors
     from selvedge.server.app import create_app
     from selvedge.server.settings import Settings
 
     settings = settings or Settings()
     if settings.workers <= 1:
-        uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level="warning")
+        uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level="warning",
+                    http=errors.HTTP_PROTOCOL)
         return
     os.environ.update(settings.as_environment())
     uvicorn.run("selvedge.server.app:create_app", factory=True, workers=settings.workers, host=settings.host,
-                port=settings.port, log_level="warning")
+                port=settings.port, log_level="warning", http=errors.HTTP_PROTOCOL)

@@ -4,10 +4,17 @@ Routes raise :class:`ApiError` (an ``HTTPException`` carrying a machine code);
 the handlers here turn it, Starlette's own 404/405, FastAPI's validation
 errors, the library's :class:`~selvedge.errors.InputError` and anything
 unexpected into that body.
+
+A request the HTTP server cannot parse (a ``Content-Length`` that is not a
+number, bytes not allowed in a header) never reaches the app: uvicorn answers
+it with a plain-text 400 itself.  :data:`HTTP_PROTOCOL` names uvicorn's HTTP
+protocol with that answer in the envelope too; pass it as ``uvicorn.run(...,
+http=HTTP_PROTOCOL)``.
 """
 
 from __future__ import annotations
 
+import json
 import logging
 from collections.abc import Mapping
 from typing import Any
@@ -149,7 +156,9 @@ async def validation_exception_handler(request: Request, exc: RequestValidationE
 
 
 async def input_error_handler(request: Request, exc: InputError) -> JSONResponse:
-    return error_response(400, "invalid_value", _sentence(str(exc)))
+    # An input limit (e.g. metadata's JSONLimitError) says which one in ``detail``.
+    detail = getattr(exc, "detail", None)
+    return error_response(400, "invalid_value", _sentence(str(exc)), detail if isinstance(detail, dict) else None)
 
 
 async def unexpected_error_handler(request: Request, exc: Exception) -> JSONResponse:
@@ -162,3 +171,53 @@ def install(app: FastAPI) -> None:
     app.add_exception_handler(RequestValidationError, validation_exception_handler)
     app.add_exception_handler(InputError, input_error_handler)
     app.add_exception_handler(Exception, unexpected_error_handler)
+
+
+# --- Requests the HTTP server itself refuses -------------------------------------------------------------
+
+#: What uvicorn's own 400 says, in the envelope.
+MALFORMED_REQUEST_MESSAGE = (
+    "The HTTP request is malformed (for example a Content-Length that is not a number, or a header with bytes "
+    "HTTP does not allow); send a well-formed HTTP/1.1 request."
+)
+
+
+def malformed_request_response(default_headers: list[tuple[bytes, bytes]] = ()) -> bytes:
+    """The raw HTTP/1.1 400 (error envelope, connection closed) for a request that could not be parsed."""
+    body = json.dumps(error_body(400, "bad_request", MALFORMED_REQUEST_MESSAGE)).encode()
+    lines = [b"HTTP/1.1 400 Bad Request\r\n"]
+    lines += [name + b": " + value + b"\r\n" for name, value in default_headers]
+    lines += [b"content-type: application/json\r\n", b"content-length: %d\r\n" % len(body),
+              b"connection: close\r\n", b"\r\n", body]
+    return b"".join(lines)
+
+
+class _EnvelopeBadRequest:
+    """Mixin for uvicorn's HTTP protocols: their own 400 (sent before any app runs) in the error envelope."""
+
+    def send_400_response(self, msg: str) -> None:
+        self.transport.write(malformed_request_response(self.server_state.default_headers))
+        self.transport.close()
+
+
+try:
+    from uvicorn.protocols.http.h11_impl import H11Protocol as _H11Protocol
+except ImportError:  # pragma: no cover - uvicorn is a dependency
+    _H11Protocol = None
+try:
+    from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol as _HttpToolsProtocol
+except ImportError:  # pragma: no cover - httptools is optional
+    _HttpToolsProtocol = None
+
+if _H11Protocol is not None:
+    class EnvelopeH11Protocol(_EnvelopeBadRequest, _H11Protocol):
+        """uvicorn's h11 protocol, its 400 for unparsable requests in the error envelope."""
+
+if _HttpToolsProtocol is not None:
+    class EnvelopeHttpToolsProtocol(_EnvelopeBadRequest, _HttpToolsProtocol):
+        """uvicorn's httptools protocol, its 400 for unparsable requests in the error envelope."""
+
+#: For ``uvicorn.run(http=...)``: as uvicorn's "auto" (httptools when installed, else h11), with the envelope.
+#: An import string, so it also reaches worker processes.
+HTTP_PROTOCOL = (f"{__name__}:EnvelopeHttpToolsProtocol" if _HttpToolsProtocol is not None
+                 else f"{__name__}:EnvelopeH11Protocol")

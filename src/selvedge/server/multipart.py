@@ -4,6 +4,11 @@ FastAPI's ``UploadFile`` spools the whole body before the route runs; an
 upload route here instead reads the request stream itself, so the size limit
 holds while streaming (whatever Content-Length said), the zip lands in the
 catalogue's staging folder (not ``/tmp``), and nothing is kept on failure.
+
+Text fields that hold JSON (``metadata``) are checked as they arrive with
+:func:`selvedge.catalogue.metadata.parse_json_text` — depth, number sizes,
+no NaN or Infinity — so no route ever parses hostile JSON; the parsed value is
+kept in :attr:`Upload.json`.
 """
 
 from __future__ import annotations
@@ -18,12 +23,16 @@ from python_multipart.exceptions import FormParserError
 from python_multipart.multipart import MultipartParser, parse_options_header
 from starlette.requests import ClientDisconnect, Request
 
+from selvedge.catalogue.metadata import JSONLimitError, parse_json_text
+from selvedge.errors import InputError
 from selvedge.server.errors import ApiError
 
 #: Bytes a multipart body may carry besides the file (fields, part headers, boundaries).
 FORM_OVERHEAD = 256 * 1024
 #: Largest text field.
 MAX_FIELD_BYTES = 64 * 1024
+#: Text fields holding JSON, checked on arrival (see :func:`check_json_field`).
+JSON_FIELDS = ("metadata",)
 
 
 def _size(n: int) -> str:
@@ -39,6 +48,21 @@ class Upload:
     path: Path | None = None
     size: int = 0
     fields: dict[str, str] = field(default_factory=dict)
+    #: The JSON fields parsed (safely) as they arrived.
+    json: dict[str, object] = field(default_factory=dict)
+
+
+def check_json_field(name: str, text: str) -> object:
+    """A JSON form field parsed as untrusted input; ApiError 400 ``invalid_value`` (the code of every
+    metadata problem) saying what to fix, with the limit in ``detail``.  Blank text is no value (None)."""
+    if not text.strip():
+        return None
+    try:
+        return parse_json_text(text, what=name, fix="send a JSON object of field: value pairs")
+    except JSONLimitError as exc:
+        raise ApiError(400, "invalid_value", str(exc), detail={"field": name, **exc.detail}) from None
+    except InputError as exc:
+        raise ApiError(400, "invalid_value", str(exc), detail={"field": name}) from None
 
 
 def multipart_boundary(request: Request) -> bytes:
@@ -76,12 +100,15 @@ async def receive_upload(
     file_fields: tuple[str, ...],
     text_fields: tuple[str, ...],
     max_file_bytes: int,
+    json_fields: tuple[str, ...] = JSON_FIELDS,
 ) -> Upload:
     """Parse the request's multipart body: the file part is written to ``target``.
 
     Raises :class:`ApiError` for a body over the limit (413), unknown or
-    repeated fields and malformed multipart data (400).  ``target`` may be
-    left behind on failure; the caller owns its folder.
+    repeated fields and malformed multipart data (400), and for a text field
+    named in ``json_fields`` that is not safe JSON (400 ``invalid_value``, as
+    soon as the field has arrived).  ``target`` may be left behind on failure;
+    the caller owns its folder.
     """
     boundary = multipart_boundary(request)
     check_content_length(request, max_file_bytes)
@@ -151,9 +178,12 @@ async def receive_upload(
     def on_part_end() -> None:
         if state["kind"] == "text":
             try:
-                upload.fields[state["field"]] = codecs.decode(bytes(state["data"]), "utf-8")
+                text = codecs.decode(bytes(state["data"]), "utf-8")
             except UnicodeDecodeError:
                 raise ApiError(400, "bad_upload", f"The form field {state['field']!r} is not UTF-8 text.") from None
+            if state["field"] in json_fields:
+                upload.json[state["field"]] = check_json_field(state["field"], text)
+            upload.fields[state["field"]] = text
 
     def on_end() -> None:
         state["ended"] = True

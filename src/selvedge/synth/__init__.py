@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
+from typing import SupportsInt, cast
 
 import numpy as np
 
@@ -136,7 +137,7 @@ def synthesize(
     if lights is None:
         lights = default_lights()
     elif np.isscalar(lights):
-        lights = default_lights(int(lights))
+        lights = default_lights(int(cast(SupportsInt, lights)))  # np.isscalar narrows too widely for int()
     surface = make_surface(kind, shape=size, period_px=period_px, yarn_colours=colours, relief=relief, seed=seed)
     options = {
         "specular": float(specular),

@@ -119,8 +119,8 @@ def cast_shadow_mask(
     border = cv2.BORDER_WRAP if wrap else cv2.BORDER_REPLICATE
     horizon = np.full(h.shape, -np.inf, np.float32)
     for t in range(1, steps + 1):
-        shift = np.float32([[1, 0, t * dcol], [0, 1, t * drow]])
-        sample = cv2.warpAffine(
+        shift = np.array([[1, 0, t * dcol], [0, 1, t * drow]], dtype=np.float32)
+        sample: np.ndarray = cv2.warpAffine(
             h, shift, (cols, rows), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=border
         )
         sample -= np.float32(t * rise)
@@ -198,6 +198,7 @@ def render(
     masks : RenderMasks, only with ``return_masks``
     """
     tile = None  # (rows, cols) of one repeat, when shadows can be found on it
+    height: np.ndarray | None
     if isinstance(surface, Surface):
         normals, albedo, height = surface.normal, surface.albedo, surface.height
         if wrap is not False:
@@ -256,9 +257,10 @@ def render(
             directions, falloff = directions[0], falloff[0].reshape(rows, cols, 1)
             ndotl = np.einsum("nc,nc->n", flat, directions).reshape(rows, cols)
         shade = np.maximum(ndotl, np.float32(0.0))
-        if return_masks:
+        if attached is not None:  # return_masks
             attached[k] = ndotl <= 0
         if cast_shadows:
+            assert height is not None  # checked above
             if tile is not None:
                 # The fabric repeats: march over one repeat with periodic borders.
                 ty, tx = tile
@@ -268,7 +270,7 @@ def render(
                 blocked = cast_shadow_mask(height, L[k], wrap=wrap)
             blocked &= ndotl > 0
             shade[blocked] = 0.0
-            if return_masks:
+            if cast is not None:  # return_masks
                 cast[k] = blocked
         image = images[k]
         np.multiply(albedo, shade[..., None], out=image)
@@ -278,7 +280,7 @@ def render(
                 half = (half / np.linalg.norm(half)).astype(np.float32)
                 ndoth = (flat @ half).reshape(rows, cols)
             else:
-                half = directions + np.float32([0.0, 0.0, 1.0])
+                half = directions + np.array([0.0, 0.0, 1.0], dtype=np.float32)
                 half /= np.linalg.norm(half, axis=1, keepdims=True)
                 ndoth = np.einsum("nc,nc->n", flat, half).reshape(rows, cols)
             dark = (ndoth <= spec_floor) | (shade <= 0)  # no highlight facing away or in a cast shadow
@@ -298,12 +300,14 @@ def render(
         if vignette is not None:
             image *= vignette
         if rng is not None:
+            assert buffer is not None  # allocated with rng
             rng.standard_normal(out=buffer, dtype=np.float32)
             buffer *= np.float32(noise)
             image += buffer
         if progress is not None:
             progress("render", k + 1, count)
     if return_masks:
+        assert attached is not None and cast is not None  # allocated with return_masks
         return images, RenderMasks(attached=attached, cast=cast, specular=spec_terms)
     return images
 

@@ -82,7 +82,7 @@ JPEG_QUALITY = 95
 # --------------------------------------------------------------------------- geometry
 
 
-def _frame_mm(x: np.ndarray, y: np.ndarray, shape: tuple[int, int], pixel_size_mm: float) -> np.ndarray:
+def _frame_mm(x: np.ndarray | float, y: np.ndarray | float, shape: tuple[int, int], pixel_size_mm: float) -> np.ndarray:
     """(…, 3) frame points on z = 0 of image positions x (column) and y (row), any floats."""
     H, W = shape
     X = (x - (W - 1) / 2.0) * pixel_size_mm
@@ -94,10 +94,10 @@ class _Lights:
     """One light's irradiance and direction at points: distant or near (through NearLights.field)."""
 
     def __init__(self, lights, k: int) -> None:
+        self.near: NearLights | None
+        self.direction: np.ndarray | None
         if isinstance(lights, NearLights):
-            self.near = NearLights(
-                lights.positions[k : k + 1], lights.axes[k : k + 1], lights.anisotropy[k : k + 1]
-            )
+            self.near = lights.light(k)
             self.direction = None
         else:
             self.near = None
@@ -107,6 +107,7 @@ class _Lights:
         """Directions (..., 3) toward the light and relative irradiance (...) at points (..., 3) mm."""
         shape = points.shape[:-1]
         if self.near is None:
+            assert self.direction is not None  # a distant light
             d = np.broadcast_to(self.direction, points.shape)
             return d, np.ones(shape)
         directions, falloff = self.near.field(points.reshape(-1, 3))
@@ -419,7 +420,7 @@ def _encode(image: np.ndarray, *, vignetting, bit_depth, color_space, noise, rng
     v = np.clip(v, 0.0, 1.0)
     if color_space == "srgb":
         v = linear_to_srgb(v)
-    return quantize(v, np.uint8 if bit_depth == 8 else np.uint16)
+    return quantize(v, np.dtype(np.uint8) if bit_depth == 8 else np.dtype(np.uint16))
 
 
 def _write_image(path: Path, image: np.ndarray, file_format: str, color_space: str) -> None:
@@ -509,8 +510,8 @@ def write_calibration_shots(
         raise ValueError("JPEG is 8-bit; use bit_depth=8 or file_format='png'")
     if spheres is None:
         spheres = [((W - 1) / 2.0, (H - 1) / 2.0, 0.3 * min(W, H))]
-    spheres = [tuple(float(v) for v in s) for s in spheres]
-    matte = [tuple(float(v) for v in s) for s in (matte_spheres or spheres[:1])]
+    chrome = [tuple(float(v) for v in s) for s in spheres]
+    matte = [tuple(float(v) for v in s) for s in (matte_spheres or chrome[:1])]
     lights_checked, K = _check_lights(lights)
     e = light_intensities(intensities, K)
     suffix = ".png" if file_format == "png" else ".jpg"
@@ -518,7 +519,7 @@ def write_calibration_shots(
     if unknown:
         raise ValueError(f"unknown scene option {unknown[0]!r}; use {', '.join(SCENE_DEFAULTS)}")
     models = {
-        "chrome": [_Sphere(c, (H, W), pixel_size_mm, camera_distance_mm, sphere_z_mm) for c in spheres],
+        "chrome": [_Sphere(c, (H, W), pixel_size_mm, camera_distance_mm, sphere_z_mm) for c in chrome],
         "matte": [_Sphere(c, (H, W), pixel_size_mm, camera_distance_mm, sphere_z_mm) for c in matte],
     }
     with atomic_directory(out, overwrite=overwrite) as staging:
@@ -536,8 +537,11 @@ def write_calibration_shots(
                 name = f"{kind}_{k:02d}{suffix}"
                 _write_image(folder / name, codes, file_format, color_space)
                 files[kind].append(f"{kind}/{name}")
+        axes = anisotropy = None
         if isinstance(lights_checked, NearLights):
             directions = lights_checked.central_directions()
+            assert lights_checked.axes is not None and lights_checked.anisotropy is not None  # set in __post_init__
+            axes, anisotropy = lights_checked.axes.tolist(), lights_checked.anisotropy.tolist()
         else:
             directions = lights_checked
         tilt, slant = tilt_slant_from_direction(directions)
@@ -555,8 +559,8 @@ def write_calibration_shots(
                 "tilt_deg": tilt.tolist(),
                 "slant_deg": slant.tolist(),
                 "positions_mm": lights_checked.positions.tolist() if isinstance(lights_checked, NearLights) else None,
-                "axes": lights_checked.axes.tolist() if isinstance(lights_checked, NearLights) else None,
-                "anisotropy": lights_checked.anisotropy.tolist() if isinstance(lights_checked, NearLights) else None,
+                "axes": axes,
+                "anisotropy": anisotropy,
                 "intensities": e.astype(np.float64).tolist(),
             },
             "spheres": {

@@ -14,7 +14,9 @@ def run_migrations_online() -> None:
     if connection is None:
         from sqlalchemy import create_engine
 
-        connection = create_engine(context.config.get_main_option("sqlalchemy.url")).connect()
+        url = context.config.get_main_option("sqlalchemy.url")
+        assert url is not None, "alembic config without a connection must set sqlalchemy.url"
+        connection = create_engine(url).connect()
     context.configure(
         connection=connection,
         target_metadata=target_metadata,
