@@ -26,7 +26,7 @@ class Compare:
 
     def open(self, *samples: str, **params) -> Compare:
         ids = [self.site.ids.get(s, s) for s in samples]
-        search = query(**dict(zip("abcd", ids, strict=True)), **params)
+        search = query(**dict(zip("abcd"[: len(ids)], ids, strict=True)), **params)
         self.page.set_viewport_size(WIDE)
         self.page.goto(f"{self.site.url}/compare?{search}")
         self.page.wait_for_function("() => document.body.dataset.compare === 'ready'", timeout=TIMEOUT_MS)

@@ -71,7 +71,7 @@ def test_without_a_token_no_controls_and_a_wrong_token_is_refused(viewer, site, 
     error = page.locator(".edit-error")
     error.wait_for()
     assert error.inner_text() == expected
-    assert error.get_attribute("data-status") == "403"
+    assert error.get_attribute("data-status") == "401"
     assert site.client.get(f"/api/samples/{site.ids['twill']}").json()["data"]["name"] == "Indigo twill"
 
     page.locator(".token-sign-out").click()

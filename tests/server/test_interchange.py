@@ -46,7 +46,7 @@ def test_import_needs_a_token_and_round_trips(server):
     bundle = server.client.get(f"/api/samples/{sample_id}/export/zip").content
     files = {"file": ("red.zip", bundle, "application/zip")}
     assert_error(server.client.post("/api/samples/import", files=files), 401, "unauthorized")
-    assert_error(server.client.post("/api/samples/import", files=files, headers=server.auth("wrong")), 403, "forbidden")
+    assert_error(server.client.post("/api/samples/import", files=files, headers=server.auth("wrong")), 401, "invalid_token")
 
     before = _sample_count(server)
     created = server.client.post("/api/samples/import", files=files, headers=server.auth(),

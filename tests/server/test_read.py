@@ -215,7 +215,7 @@ def test_file_urls_resolve_and_cache(server):
     partial = server.client.get(thumbnail, headers={"Range": "bytes=0-9"})
     assert partial.status_code == 206 and len(partial.content) == 10
     report = server.client.get(data["files"]["capture/report"]["url"])
-    assert report.headers["content-security-policy"] == "sandbox"
+    assert "sandbox" in report.headers["content-security-policy"].split("; ")  # see test_security_headers
 
 
 def test_unknown_files_are_404(server):
@@ -308,7 +308,7 @@ def test_openapi_documents_the_contract(server):
     assert {"400", "422"} <= set(search["responses"])
     upload = paths["/api/samples"]["post"]
     assert "multipart/form-data" in upload["requestBody"]["content"]
-    assert {"201", "400", "401", "403", "413", "415"} <= set(upload["responses"])
+    assert {"201", "400", "401", "413", "415"} <= set(upload["responses"])
     assert upload["security"] and "token" in spec["components"]["securitySchemes"]
     docs = server.client.get("/docs")
     assert docs.status_code == 200 and "swagger" in docs.text.lower()

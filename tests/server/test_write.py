@@ -63,9 +63,9 @@ def test_writes_need_a_token(server, tmp_path):
             assert_error(response, 401, "unauthorized", "token")
             assert response.headers["www-authenticate"] == "Bearer"
         for token in ("slv_not-a-real-token", "nonsense"):
-            assert_error(upload(server, archive, token=token), 403, "forbidden")
-            assert_error(server.client.patch(sample, json={"name": "x"}, headers=server.auth(token)), 403, "forbidden")
-            assert_error(server.client.delete(sample, headers=server.auth(token)), 403, "forbidden")
+            assert_error(upload(server, archive, token=token), 401, "invalid_token")
+            assert_error(server.client.patch(sample, json={"name": "x"}, headers=server.auth(token)), 401, "invalid_token")
+            assert_error(server.client.delete(sample, headers=server.auth(token)), 401, "invalid_token")
     assert server.client.get(sample).json()["data"]["name"] == "Red jersey"
 
 
@@ -118,8 +118,9 @@ def test_upload_edit_search_delete(server, plain_capture, tmp_path):
                      "invalid_value", "weight_gsm")
         assert_error(server.client.patch(sample, headers=server.auth(), json={"construction": "spaceship"}), 400,
                      "invalid_value", "construction", "Knit")
-        assert_error(server.client.patch(sample, headers=server.auth(), json={"name": None}), 400, "invalid_value",
-                     "name")
+        # A name cannot be cleared: the schema says so (a string, never null), so it is a validation error.
+        assert_error(server.client.patch(sample, headers=server.auth(), json={"name": None}), 422,
+                     "validation_error", "name")
         error = assert_error(server.client.patch(sample, headers=server.auth(), json={"colour": "red"}), 422,
                              "validation_error", "colour")
         assert error["detail"][0]["loc"] == ["body", "colour"]

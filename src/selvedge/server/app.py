@@ -8,6 +8,7 @@ from collections.abc import AsyncIterator
 from fastapi import FastAPI, Request
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.responses import HTMLResponse
+from starlette.types import ASGIApp
 
 import selvedge
 from selvedge.catalogue.index import current_index
@@ -15,6 +16,8 @@ from selvedge.catalogue.store import open_catalogue
 from selvedge.errors import InputError
 from selvedge.server import errors
 from selvedge.server.errors import ApiError
+from selvedge.server.headers import SecurityHeaders, policy_table
+from selvedge.server.openapi import install_docs
 from selvedge.server.routes import files, interchange, meta, samples
 from selvedge.server.settings import Settings
 
@@ -33,7 +36,11 @@ content-addressed: immutable, with the digest as ETag.
 (`construction=Knit&construction=Woven`), different parameters AND together, `weight_min`/`weight_max`
 are ranges; unknown parameters are a 400 `unknown_filter`.
 
-**Writes** (upload, edit, delete) need `Authorization: Bearer <token>` (`selvedge token create NAME`).
+**Writes** (upload, edit, delete) need `Authorization: Bearer <token>` (`selvedge token create --name NAME
+[--expires-days DAYS]`): without one 401 `unauthorized`, with a wrong or revoked one 401 `invalid_token`, with
+an expired one 401 `token_expired`.
+
+**Timestamps** (`created_at`, `updated_at`) are RFC 3339 date-times in UTC, e.g. `2026-12-17T10:58:45.724563Z`.
 """
 
 FALLBACK_METHODS = ("GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS")
@@ -78,6 +85,19 @@ load();
 """
 
 
+class SelvedgeApp(FastAPI):
+    """FastAPI with :class:`~selvedge.server.headers.SecurityHeaders` outside everything else, so that even
+    the 500s of Starlette's ServerErrorMiddleware (the outermost of FastAPI's own) carry the headers."""
+
+    def build_middleware_stack(self) -> ASGIApp:
+        return SecurityHeaders(super().build_middleware_stack(), self.state.security_policies)
+
+
+def _front_end_pages(web_dist) -> list[str]:
+    """The HTML files of a built front end (their inline scripts are allowed by hash)."""
+    return [path.read_text(encoding="utf-8") for path in sorted(web_dist.glob("*.html"))]
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     """The Selvedge API over the catalogue ``settings.catalogue`` (opened at start-up, closed at shutdown)."""
     settings = settings or Settings()
@@ -95,22 +115,26 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         finally:
             catalogue.close()
 
-    app = FastAPI(
+    app = SelvedgeApp(
         title="Selvedge",
         version=selvedge.__version__,
         summary="A virtual textile catalogue: photometric-stereo captures, searchable.",
         description=DESCRIPTION,
         openapi_url="/openapi.json",
-        docs_url="/docs",
+        docs_url=None,  # install_docs: Swagger UI under its own Content-Security-Policy
         redoc_url=None,
         openapi_tags=OPENAPI_TAGS,
         lifespan=lifespan,
         generate_unique_id_function=lambda route: route.name,
     )
     app.state.settings = settings
+    app.state.security_policies = policy_table(
+        _front_end_pages(settings.web_dist) if settings.web_dist is not None else [INDEX_HTML]
+    )
     errors.install(app)
+    install_docs(app)
     app.include_router(meta.router)
-    app.include_router(interchange.router)  # before samples: /api/samples/import is not a sample id
+    app.include_router(interchange.router)  # /api/samples/import: sample routes match only sample ids
     app.include_router(samples.router)
     app.include_router(files.router)
 

@@ -44,7 +44,8 @@ SessionDep = Annotated[Session, Depends(get_session)]
 bearer = HTTPBearer(
     auto_error=False,
     scheme_name="token",
-    description="A write token from `selvedge token create NAME`, sent as `Authorization: Bearer <token>`.",
+    description="A write token from `selvedge token create --name NAME [--expires-days DAYS]`, sent as "
+                "`Authorization: Bearer <token>`.",
 )
 
 
@@ -52,7 +53,8 @@ def require_token(
     session: SessionDep,
     credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)],
 ) -> str:
-    """The bearer token of a write, checked: missing → 401, not a live token → 403."""
+    """The bearer token of a write, checked (RFC 6750): missing → 401 ``unauthorized``; not a token of this
+    catalogue → 401 ``invalid_token``; past its expiry → 401 ``token_expired``."""
     if credentials is None or not credentials.credentials:
         raise ApiError(
             401,
@@ -60,8 +62,21 @@ def require_token(
             "This needs a write token; send 'Authorization: Bearer <token>' (create one with 'selvedge token create').",
             headers={"WWW-Authenticate": "Bearer"},
         )
-    if not tokens.verify_token(session, token=credentials.credentials):
-        raise ApiError(403, "forbidden", "That token is not valid (revoked or mistyped); use a live write token.")
+    found = tokens.check_token(session, token=credentials.credentials)
+    if found is tokens.TokenCheck.EXPIRED:
+        raise ApiError(
+            401,
+            "token_expired",
+            "That write token has expired; create a new one with 'selvedge token create'.",
+            headers={"WWW-Authenticate": 'Bearer error="invalid_token", error_description="The token has expired"'},
+        )
+    if found is not tokens.TokenCheck.VALID:
+        raise ApiError(
+            401,
+            "invalid_token",
+            "That token is not valid (revoked or mistyped); send a live write token.",
+            headers={"WWW-Authenticate": 'Bearer error="invalid_token", error_description="The token is not valid"'},
+        )
     return credentials.credentials
 
 

@@ -1,17 +1,27 @@
-"""Shared OpenAPI pieces: the error responses each route lists, the multipart upload bodies."""
+"""Shared OpenAPI pieces: the error responses each route lists, the multipart upload bodies, the /docs page."""
 
 from __future__ import annotations
 
 from typing import Any
 
+from fastapi import FastAPI, Request
+from fastapi.openapi.docs import get_swagger_ui_html, get_swagger_ui_oauth2_redirect_html
+from fastapi.responses import HTMLResponse
+
+from selvedge.server.headers import POLICIES
 from selvedge.server.schemas import ErrorBody
+
+DOCS_URL = "/docs"
+OAUTH2_REDIRECT_URL = "/docs/oauth2-redirect"
+#: Swagger UI's options: no online validator (its badge would send the schema's URL to a third party).
+SWAGGER_UI_PARAMETERS = {"validatorUrl": None}
 
 DESCRIPTIONS = {
     304: "Not modified (the If-None-Match ETag matches).",
     400: "Bad input: an unknown filter (`unknown_filter`), a value that does not fit (`invalid_value`), "
          "a bad upload (`bad_upload`) or capture (`bad_capture`).",
-    401: "No write token (`unauthorized`); send `Authorization: Bearer <token>`.",
-    403: "The token is not valid (`forbidden`).",
+    401: "No write token (`unauthorized`), a token that is not one (`invalid_token`: mistyped or revoked) or one "
+         "past its expiry (`token_expired`); send `Authorization: Bearer <token>` with a live token.",
     404: "No such resource (`not_found`).",
     405: "Method not allowed (`method_not_allowed`).",
     413: "The upload is too large (`payload_too_large`).",
@@ -50,3 +60,33 @@ def upload_body(*, file_description: str, metadata_description: str) -> dict[str
             }
         },
     }
+
+
+def _with_policy(response: HTMLResponse) -> HTMLResponse:
+    """The page with the docs row's Content-Security-Policy, its inline script allowed by hash."""
+    policy = POLICIES["docs"].with_inline(bytes(response.body).decode("utf-8"))
+    response.headers["Content-Security-Policy"] = policy.content_security_policy()
+    return response
+
+
+def install_docs(app: FastAPI) -> None:
+    """Swagger UI at /docs (and its OAuth2 redirect page), each under the ``docs`` row of the header policy.
+
+    FastAPI's own /docs is switched off (``docs_url=None``): the page's inline script names the schema's URL,
+    which depends on the root path, so its hash is taken from the page as sent.
+    """
+
+    async def swagger_ui(request: Request) -> HTMLResponse:
+        root = str(request.scope.get("root_path", "")).rstrip("/")
+        return _with_policy(get_swagger_ui_html(
+            openapi_url=root + (app.openapi_url or "/openapi.json"),
+            title=f"{app.title} - Swagger UI",
+            oauth2_redirect_url=root + OAUTH2_REDIRECT_URL,
+            swagger_ui_parameters=SWAGGER_UI_PARAMETERS,
+        ))
+
+    async def swagger_ui_redirect(request: Request) -> HTMLResponse:
+        return _with_policy(get_swagger_ui_oauth2_redirect_html())
+
+    app.add_route(DOCS_URL, swagger_ui, include_in_schema=False)
+    app.add_route(OAUTH2_REDIRECT_URL, swagger_ui_redirect, include_in_schema=False)

@@ -8,13 +8,26 @@ are content-addressed, so they never change and can be cached forever.
 
 from __future__ import annotations
 
-from datetime import datetime
-from typing import Any, Generic, TypeVar
+from datetime import datetime, timezone
+from typing import Annotated, Any, Generic, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, model_serializer
+from pydantic import MISSING, AfterValidator, BaseModel, ConfigDict, Field, model_serializer
 
 DataT = TypeVar("DataT")
 MetaT = TypeVar("MetaT")
+
+
+def _utc(moment: datetime) -> datetime:
+    """In UTC with its offset: the database keeps UTC, SQLite hands it back without an offset."""
+    return moment.replace(tzinfo=timezone.utc) if moment.tzinfo is None else moment.astimezone(timezone.utc)
+
+
+#: A moment as the API writes it: RFC 3339 in UTC with the offset spelled ``Z`` (``2026-12-17T10:58:45.724563Z``).
+Timestamp = Annotated[
+    datetime,
+    AfterValidator(_utc),
+    Field(description="RFC 3339 date-time in UTC (`Z`).", examples=["2026-12-17T10:58:45.724563Z"]),
+]
 
 
 # --------------------------------------------------------------------------- envelope and errors
@@ -37,9 +50,9 @@ class ErrorDetail(BaseModel):
     status: int = Field(description="The HTTP status, repeated.", examples=[400])
     code: str = Field(
         description=(
-            "Machine-readable reason: not_found, unknown_filter, invalid_value, validation_error, unauthorized, "
-            "forbidden, payload_too_large, unsupported_media_type, bad_upload, bad_capture, method_not_allowed, "
-            "internal_error."
+            "Machine-readable reason: not_found, unknown_filter, invalid_value, validation_error, unauthorized "
+            "(no token), invalid_token, token_expired, payload_too_large, unsupported_media_type, bad_upload, "
+            "bad_capture, bad_import, cannot_export, method_not_allowed, internal_error."
         ),
         examples=["unknown_filter"],
     )
@@ -153,8 +166,8 @@ class SamplePublic(BaseModel):
     tags: list[str]
     extra: dict[str, Any] = Field(description="Other metadata, key: value.")
     source: str = Field(description="Where the sample came from: capture or import.")
-    created_at: datetime
-    updated_at: datetime
+    created_at: Timestamp
+    updated_at: Timestamp
     physical: Physical
     repeat: Repeat | None = Field(description="The seamless repeat tile, when one was found.")
     colour: Colour
@@ -223,7 +236,9 @@ class SampleUpdate(BaseModel):
                                          "fibres": "cotton 95%, elastane 5%", "weight_gsm": 185}]},
     )
 
-    name: str | None = Field(None, description="Display name (1 to 200 characters).")
+    # Absent or a name, never null: a sample always has a name (MISSING keeps "not sent" apart from null).
+    name: str | MISSING = Field(MISSING, min_length=1, max_length=200, pattern=r"\S",
+                                description="Display name (1 to 200 characters, not only spaces); cannot be cleared.")
     article_number: str | None = None
     description: str | None = None
     construction: str | None = Field(None, description="U3M material type, e.g. Knit or Woven.")

@@ -25,7 +25,7 @@ from selvedge.server.deps import CatalogueDep, SettingsDep, TokenDep
 from selvedge.server.errors import ApiError
 from selvedge.server.multipart import receive_upload
 from selvedge.server.openapi import error_responses, upload_body
-from selvedge.server.routes.samples import _parse_metadata, stored_sample_response
+from selvedge.server.routes.samples import SampleId, _parse_metadata, stored_sample_response
 from selvedge.server.routes.files import _matches
 
 router = APIRouter(prefix="/api/samples", tags=["interchange"])
@@ -70,7 +70,7 @@ def _build_export(catalogue: Catalogue, sample_id: str, fmt: str, target: Path) 
 
 
 @router.get(
-    "/{sample_id}/export/{fmt}",
+    "/{sample_id:sample_id}/export/{fmt}",
     response_class=FileResponse,
     summary="Download a sample for another tool",
     description=(
@@ -89,7 +89,7 @@ def _build_export(catalogue: Catalogue, sample_id: str, fmt: str, target: Path) 
 )
 async def export(
     catalogue: CatalogueDep,
-    sample_id: Annotated[str, PathParam(description="The sample's id.")],
+    sample_id: SampleId,
     fmt: Annotated[DownloadFormat, PathParam(description="zip, glb or u3ma.")],
     if_none_match: Annotated[str | None, Header(description="ETag the client holds.")] = None,
 ) -> Response:
@@ -134,7 +134,7 @@ def _import(catalogue: Catalogue, path: Path, limits, *, name: str | None, metad
     ),
     openapi_extra={"requestBody": _IMPORT_BODY},
     responses={200: {"model": schemas.SampleResponse, "description": "That file was already imported."},
-               **error_responses(400, 401, 403, 413, 415)},
+               **error_responses(400, 401, 413, 415)},
 )
 async def import_sample(
     request: Request, response: Response, token: TokenDep, catalogue: CatalogueDep, settings: SettingsDep

@@ -12,6 +12,7 @@ from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Path as PathParam, Query, Request, Response, status
 from fastapi.concurrency import run_in_threadpool
+from starlette.convertors import Convertor, register_url_convertor
 
 from selvedge.catalogue import samples as sample_access
 from selvedge.catalogue import search as catalogue_search
@@ -27,12 +28,34 @@ from selvedge.server.openapi import error_responses, upload_body
 
 router = APIRouter(prefix="/api/samples", tags=["samples"])
 
-SampleId = Annotated[str, PathParam(description="The sample's id (a UUID).")]
+#: A sample id: a UUID as the catalogue writes it (lower-case hex).
+SAMPLE_ID_REGEX = "[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}"
+
+
+class SampleIdConvertor(Convertor[str]):
+    """Routes match ``{sample_id:sample_id}`` only on a sample id, so ``/api/samples/import`` is not a sample's
+    path: ``Allow`` there names POST alone, as the schema does, and other paths get a 404 before any check."""
+
+    regex = SAMPLE_ID_REGEX
+
+    def convert(self, value: str) -> str:
+        return value
+
+    def to_string(self, value: str) -> str:
+        return value
+
+
+register_url_convertor("sample_id", SampleIdConvertor())
+
+SampleId = Annotated[str, PathParam(description="The sample's id (a UUID, lower-case).",
+                                    pattern=f"^{SAMPLE_ID_REGEX}$")]
 
 #: One ingest at a time: a capture is CPU-bound, and SQLite has one writer.
 _ingest_lock = threading.Lock()
 
 _LIST_HELP = " Repeat the parameter for several values (OR); different parameters AND together."
+# OpenAPI has no way to say that one parameter must not exceed another: the description says it.
+_ORDER_HELP = " (a range the wrong way round is a 400 `invalid_value` that says to swap them)."
 
 
 def _not_found(sample_id: str) -> ApiError:
@@ -64,16 +87,19 @@ async def list_samples(
     supplier: Annotated[list[str] | None, Query(description="Supplier name." + _LIST_HELP)] = None,
     tag: Annotated[list[str] | None, Query(description="Tag (case-insensitive)." + _LIST_HELP)] = None,
     source: Annotated[list[str] | None, Query(description="capture or import." + _LIST_HELP)] = None,
-    weight_min: Annotated[float | None, Query(ge=0, description="Lowest weight, g/m² (inclusive).")] = None,
+    weight_min: Annotated[float | None, Query(ge=0, description="Lowest weight, g/m² (inclusive); not above "
+                                                              "weight_max" + _ORDER_HELP)] = None,
     weight_max: Annotated[float | None, Query(ge=0, description="Highest weight, g/m² (inclusive).")] = None,
-    width_min: Annotated[float | None, Query(ge=0, description="Lowest fabric width, cm (inclusive).")] = None,
+    width_min: Annotated[float | None, Query(ge=0, description="Lowest fabric width, cm (inclusive); not above "
+                                                             "width_max" + _ORDER_HELP)] = None,
     width_max: Annotated[float | None, Query(ge=0, description="Highest fabric width, cm (inclusive).")] = None,
     color: Annotated[str | None, Query(pattern=r"^#?[0-9a-fA-F]{6}$", description="Find samples near this sRGB "
                                        "colour (hex, `1f2a44` or `#1f2a44`); sorts by colour distance unless "
                                        "`sort` says otherwise.")] = None,
     sort: Annotated[Literal["relevance", "name", "-name", "created", "-created", "weight", "-weight", "colour"] | None,
                     Query(description="Order: relevance (default with q), colour (default with color), name, "
-                                      "created, weight; '-' for descending. Default -created.")] = None,
+                                      "created, weight; '-' for descending. Default -created. `colour` needs "
+                                      "`color` (else a 400 `invalid_value`).")] = None,
     page: Annotated[int, Query(ge=1, le=100_000, description="Page number, from 1.")] = 1,
     per_page: Annotated[int, Query(ge=1, le=catalogue_search.MAX_PER_PAGE,
                                    description="Samples per page (1 to 100).")] = 24,
@@ -109,7 +135,7 @@ async def list_samples(
 
 
 @router.get(
-    "/{sample_id}",
+    "/{sample_id:sample_id}",
     response_model=schemas.SampleResponse,
     summary="Get a sample",
     description="Everything about one sample: metadata, physical size, repeat, colours, capture record and its "
@@ -124,7 +150,7 @@ async def get_sample(request: Request, session: SessionDep, sample_id: SampleId)
 
 
 @router.get(
-    "/{sample_id}/similar",
+    "/{sample_id:sample_id}/similar",
     response_model=schemas.SimilarList,
     summary="Similar samples",
     description="Samples most alike this one, best first: by relief (`surface`: cosine similarity of surface "
@@ -197,7 +223,7 @@ def _ingest(catalogue, folder: Path, staging: Path, *, name: str | None, metadat
     openapi_extra={"requestBody": _UPLOAD_BODY},
     responses={
         200: {"model": schemas.SampleResponse, "description": "That capture was already in the catalogue."},
-        **error_responses(400, 401, 403, 413, 415),
+        **error_responses(400, 401, 413, 415),
     },
 )
 async def create_sample(
@@ -253,12 +279,12 @@ async def stored_sample_response(request: Request, response: Response, catalogue
 
 
 @router.patch(
-    "/{sample_id}",
+    "/{sample_id:sample_id}",
     response_model=schemas.SampleResponse,
     summary="Change a sample's metadata",
     description="Change metadata fields: absent fields stay as they are, `null` clears one (not `name`). Values are "
                 "checked like a capture's metadata (U3M vocabulary, ranges). Needs a write token.",
-    responses=error_responses(400, 401, 403, 404, 422),
+    responses=error_responses(400, 401, 404, 422),
 )
 def update_sample(
     request: Request, session: SessionDep, token: TokenDep, sample_id: SampleId, changes: schemas.SampleUpdate
@@ -271,12 +297,12 @@ def update_sample(
 
 
 @router.delete(
-    "/{sample_id}",
+    "/{sample_id:sample_id}",
     status_code=status.HTTP_204_NO_CONTENT,
     response_class=Response,
     summary="Delete a sample",
     description="Delete a sample, its rows and the stored files no other sample shares. Needs a write token.",
-    responses=error_responses(401, 403, 404, 422),
+    responses=error_responses(401, 404, 422),
 )
 def delete_sample(catalogue: CatalogueDep, token: TokenDep, sample_id: SampleId) -> Response:
     if not sample_access.delete_sample(catalogue, sample_id=sample_id):
