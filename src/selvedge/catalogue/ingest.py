@@ -20,9 +20,10 @@ from typing import Any
 import cv2
 import numpy as np
 from sqlalchemy import select
+from sqlalchemy.exc import IntegrityError
 
 from selvedge.capture.formats import read_capture_folder
-from selvedge.catalogue import descriptors, fts
+from selvedge.catalogue import descriptors, faults, fts
 from selvedge.catalogue.metadata import normalise_metadata
 from selvedge.catalogue.models import Sample, SampleFibre, SampleFile, SampleTag, bump_generation
 from selvedge.catalogue.store import Catalogue, hash_file
@@ -271,10 +272,12 @@ def ingest_capture(
             _set_pixel_size(staging / "maps" / "capture.json", pixel_size)
         files, facts = build_derivatives(staging / "maps")
         files += _photo_files(spec, result.record["input"]["color_space"] == "srgb")
-        sample_id = _store(catalogue, files, facts, fields, digest=digest, source="capture", pixel_size=pixel_size)
+        stored = _store(catalogue, files, facts, fields, digest=digest, source="capture", pixel_size=pixel_size)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
-    return IngestResult(sample_id, fields["name"], created=True, warnings=result.warnings)
+    if stored.created:
+        stored.warnings = result.warnings
+    return stored
 
 
 def ingest_maps(
@@ -318,8 +321,7 @@ def ingest_maps(
         fields["name"] = normalise_metadata({"name": name})["name"]
     fields["name"] = fields.get("name") or "Imported sample"
     files, facts = build_derivatives(Path(maps_dir))
-    sample_id = _store(catalogue, files, facts, fields, digest=digest, source=source, pixel_size=float(pixel_size))
-    return IngestResult(sample_id, fields["name"], created=True)
+    return _store(catalogue, files, facts, fields, digest=digest, source=source, pixel_size=float(pixel_size))
 
 
 def _set_pixel_size(record_path: Path, pixel_size: float) -> None:
@@ -339,71 +341,135 @@ def _store(
     digest: str,
     source: str,
     pixel_size: float,
-) -> str:
-    """Place the blobs under a journal and write the sample's rows in one transaction."""
+) -> IngestResult:
+    """Record the blobs' intents, place the blobs, then commit the rows — in that order.
+
+    The order is what makes a crash anywhere safe (see :mod:`selvedge.catalogue.store`): every
+    blob's intent is durable before the blob is placed, so the sweep after a crash finds each
+    blob this write may have left; the rows are committed only once every blob is in place and
+    checked again under the write lock, so no committed sample lacks a blob.  A second sample of
+    the same source (two ingests of one capture at once: the unique source digest) is answered
+    with the sample that was committed first, ``created`` False.
+    """
+    faults.reached("store-begin")
+    sources = [(item, _digest(item)) for item in files]
+    sample = _sample_row(sources, facts, fields, digest=digest, source=source, pixel_size=pixel_size)
+    with catalogue.journal() as journal:
+        faults.reached("journal-created")
+        journal.record(blob for _, blob in sources)
+        faults.reached("journal-written")
+        _place(catalogue, sources, announce=True)
+        faults.reached("blobs-placed")
+        try:
+            _commit(catalogue, sample, sources, fields)
+        except IntegrityError:
+            existing = find_ingested(catalogue, digest=digest)
+            if existing is None:
+                raise
+            catalogue.release(journal)  # the blobs the other sample does not share go
+            return existing
+        faults.reached("committed")
+    return IngestResult(sample.id, fields["name"], created=True)
+
+
+def _digest(item: StoredFile) -> str:
+    if item.data is not None:
+        return hashlib.sha256(item.data).hexdigest()
+    assert item.path is not None  # a StoredFile has data or a path
+    return hash_file(item.path).hexdigest()
+
+
+def _size(item: StoredFile) -> int:
+    if item.data is not None:
+        return len(item.data)
+    assert item.path is not None
+    return item.path.stat().st_size
+
+
+def _place(catalogue: Catalogue, sources: list[tuple[StoredFile, str]], *, announce: bool = False) -> None:
+    """Put every blob in place (those already there are kept, and shared)."""
+    shared = False
+    for item, blob in sources:
+        new = catalogue.blobs.place(blob, data=item.data, source=item.path)
+        if announce and not new and not shared:
+            shared = True
+            faults.reached("blob-shared")
+
+
+def _commit(catalogue: Catalogue, sample: Sample, sources: list[tuple[StoredFile, str]],
+            fields: dict[str, Any]) -> None:
+    """Write the sample's rows in one transaction, its blobs checked under the write lock."""
+    with catalogue.session() as session, session.begin():
+        # First, so the transaction holds the write lock from here: a collection cannot run
+        # between the check of the blobs below and the commit.
+        bump_generation(session)
+        session.add(sample)
+        session.flush()
+        fts.index_sample(session, sample_id=sample.id, body=searchable_text({**fields, "colour_family": sample.colour_family}))
+        # A collection may have removed a blob found in place before the lock (its last sample
+        # deleted meanwhile); put it back now that none can run.
+        _place(catalogue, sources)
+        faults.reached("rows-written")
+
+
+def _sample_row(
+    sources: list[tuple[StoredFile, str]],
+    facts: dict[str, Any],
+    fields: dict[str, Any],
+    *,
+    digest: str,
+    source: str,
+    pixel_size: float,
+) -> Sample:
+    """The sample's row, with its fibre, tag and file rows (not yet added to a session)."""
     width_px, height_px = facts["size_px"]
     colours = facts["dominant_colours"]
     primary = colours[0] if colours else None
     repeat_mm = (facts.get("repeat") or {}).get("tile_mm")
     record = facts["record"]
-    with catalogue.journal() as journal:
-        rows = []
-        for item in files:
-            if item.data is not None:
-                blob, new = catalogue.blobs.put_bytes(item.data)
-                size = len(item.data)
-            else:
-                blob, new = catalogue.blobs.put_file(item.path)
-                size = item.path.stat().st_size
-            if new:
-                journal.record(blob)
-            rows.append(
-                SampleFile(role=item.role, digest=blob, media_type=item.media_type, extension=item.extension,
-                           size_bytes=size, width=item.width, height=item.height)
-            )
-        sample = Sample(
-            name=fields["name"],
-            article_number=fields.get("article_number"),
-            description=fields.get("description"),
-            construction=fields.get("construction"),
-            structure=fields.get("structure"),
-            weight_gsm=fields.get("weight_gsm"),
-            width_cm=fields.get("width_cm"),
-            supplier=fields.get("supplier"),
-            colour_names=fields.get("colour_names") or [],
-            extra=fields.get("extra") or {},
-            pixel_size_mm=pixel_size,
-            width_px=width_px,
-            height_px=height_px,
-            width_mm=width_px * pixel_size,
-            height_mm=height_px * pixel_size,
-            repeat_x_mm=repeat_mm[0] if repeat_mm else None,
-            repeat_y_mm=repeat_mm[1] if repeat_mm else None,
-            colour_l=primary["lab"][0] if primary else None,
-            colour_a=primary["lab"][1] if primary else None,
-            colour_b=primary["lab"][2] if primary else None,
-            colour_family=primary["family"] if primary else None,
-            dominant_colours=colours,
-            surface_descriptor=facts["surface_descriptor"].tobytes(),
-            descriptor_version=descriptors.SURFACE_DESCRIPTOR_VERSION,
-            source=source,
-            source_digest=digest,
-            capture={
-                "method": record.get("method"),
-                "integration": record.get("integration"),
-                "statistics": record.get("statistics"),
-                "lights": record.get("lights"),
-                "repeat": facts.get("repeat"),
-                "warnings": record.get("warnings"),
-            },
-            fibres=[SampleFibre(position=k, fibre=f["fibre"], percent=f["percent"])
-                    for k, f in enumerate(fields.get("fibres") or [])],
-            tags=[SampleTag(tag=t) for t in fields.get("tags") or []],
-            files=rows,
-        )
-        with catalogue.session() as session, session.begin():
-            session.add(sample)
-            session.flush()
-            bump_generation(session)
-            fts.index_sample(session, sample_id=sample.id, body=searchable_text({**fields, "colour_family": sample.colour_family}))
-        return sample.id
+    rows = [
+        SampleFile(role=item.role, digest=blob, media_type=item.media_type, extension=item.extension,
+                   size_bytes=_size(item),
+                   width=item.width, height=item.height)
+        for item, blob in sources
+    ]
+    return Sample(
+        name=fields["name"],
+        article_number=fields.get("article_number"),
+        description=fields.get("description"),
+        construction=fields.get("construction"),
+        structure=fields.get("structure"),
+        weight_gsm=fields.get("weight_gsm"),
+        width_cm=fields.get("width_cm"),
+        supplier=fields.get("supplier"),
+        colour_names=fields.get("colour_names") or [],
+        extra=fields.get("extra") or {},
+        pixel_size_mm=pixel_size,
+        width_px=width_px,
+        height_px=height_px,
+        width_mm=width_px * pixel_size,
+        height_mm=height_px * pixel_size,
+        repeat_x_mm=repeat_mm[0] if repeat_mm else None,
+        repeat_y_mm=repeat_mm[1] if repeat_mm else None,
+        colour_l=primary["lab"][0] if primary else None,
+        colour_a=primary["lab"][1] if primary else None,
+        colour_b=primary["lab"][2] if primary else None,
+        colour_family=primary["family"] if primary else None,
+        dominant_colours=colours,
+        surface_descriptor=facts["surface_descriptor"].tobytes(),
+        descriptor_version=descriptors.SURFACE_DESCRIPTOR_VERSION,
+        source=source,
+        source_digest=digest,
+        capture={
+            "method": record.get("method"),
+            "integration": record.get("integration"),
+            "statistics": record.get("statistics"),
+            "lights": record.get("lights"),
+            "repeat": facts.get("repeat"),
+            "warnings": record.get("warnings"),
+        },
+        fibres=[SampleFibre(position=k, fibre=f["fibre"], percent=f["percent"])
+                for k, f in enumerate(fields.get("fibres") or [])],
+        tags=[SampleTag(tag=t) for t in fields.get("tags") or []],
+        files=rows,
+    )

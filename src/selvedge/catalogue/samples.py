@@ -8,11 +8,11 @@ from typing import Any
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session, selectinload
 
-from selvedge.catalogue import fts
+from selvedge.catalogue import faults, fts
 from selvedge.catalogue.ingest import searchable_text
 from selvedge.catalogue.metadata import KNOWN_FIELDS, normalise_metadata
 from selvedge.catalogue.models import Sample, SampleFibre, SampleFile, SampleTag, bump_generation, utc_now
-from selvedge.catalogue.store import Catalogue
+from selvedge.catalogue.store import Catalogue, lock_writes
 from selvedge.errors import InputError
 
 #: Fields a PATCH may change (the derived ones come from the maps).
@@ -91,17 +91,45 @@ def update_sample(session: Session, *, sample_id: str, changes: Mapping[str, Any
 
 
 def delete_sample(catalogue: Catalogue, *, sample_id: str) -> bool:
-    """Delete a sample, its rows and the blobs no other sample shares. Returns whether it existed."""
+    """Delete a sample's rows, then collect its blobs that nothing else needs. Returns whether it existed.
+
+    The rows go in one transaction; the blobs only after it commits, through
+    :meth:`~selvedge.catalogue.store.Catalogue.collect`, which checks the references under the
+    write lock — a blob another sample shares, or that an ingest in progress has recorded, stays.
+    Collecting here, right after the delete, is what keeps opening a catalogue fast: the sweep on
+    open then only has crashed writes to finish.  The candidates are journalled before the commit,
+    so a crash between the commit and the collection leaves them to that sweep.
+    """
+    digests = _file_digests(catalogue, sample_id=sample_id)
+    if digests is None:
+        return False
+    with catalogue.journal() as journal:
+        journal.finish()  # first: a delete's journal only lists candidates, it protects nothing
+        journal.record(digests)
+        faults.reached("delete-journalled")
+        if not _delete_rows(catalogue, sample_id=sample_id):
+            return False  # deleted meanwhile, by another request that collects its blobs itself
+        faults.reached("delete-committed")
+        catalogue.collect(journal.digests)
+    return True
+
+
+def _file_digests(catalogue: Catalogue, *, sample_id: str) -> set[str] | None:
+    """The digests of a sample's files, or None when there is no such sample."""
+    with catalogue.session() as session:
+        if session.get(Sample, sample_id) is None:
+            return None
+        return set(session.scalars(select(SampleFile.digest).where(SampleFile.sample_id == sample_id)))
+
+
+def _delete_rows(catalogue: Catalogue, *, sample_id: str) -> bool:
+    """Delete the sample's rows in one transaction; returns whether it was still there."""
     with catalogue.session() as session, session.begin():
+        lock_writes(session)  # before the read, so nothing commits between it and the delete
         sample = get_sample(session, sample_id=sample_id)
         if sample is None:
             return False
-        digests = [f.digest for f in sample.files]
         fts.unindex_sample(session, sample_id=sample_id)
         session.delete(sample)
         bump_generation(session)
-    with catalogue.session() as session:
-        still_used = set(session.scalars(select(SampleFile.digest).where(SampleFile.digest.in_(digests))).all())
-    for digest in set(digests) - still_used:
-        catalogue.blobs.remove(digest)
     return True

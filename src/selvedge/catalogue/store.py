@@ -3,14 +3,31 @@
 ::
 
     catalogue/
-      catalogue.db         SQLite (unless a database URL points elsewhere)
-      blobs/ab/abcdef…     files stored once by SHA-256 of their content
-      tmp/                 staging: ingests in progress, with their journals
+      catalogue.db               SQLite (unless a database URL points elsewhere)
+      blobs/ab/abcdef…           files stored once by SHA-256 of their content
+      tmp/                       writes in progress, every name carrying its process id:
+        journal-<pid>-<hex>/<sha256>   a write's intents, one write-once record per blob
+        blob-<pid>-<rand>              a blob being written, renamed into blobs/ when complete
+        ingest-<pid>-<rand>/           an ingest's (or upload's) staging folder
 
-Opening a catalogue creates it if needed and migrates its database to the
-current schema (Alembic).  Writes of blobs go to ``tmp/`` and are renamed
-into place; an ingest records in a journal which blobs it is placing, so a
-crash part-way leaves nothing that the next write does not sweep away.
+Opening a catalogue creates it if needed, migrates its database to the current schema
+(Alembic) and sweeps ``tmp/`` of what dead processes left (:meth:`Catalogue.sweep`).
+
+How a write stays consistent through a crash at any point:
+
+1. An ingest records an *intent* for every blob it will reference — an empty file named by the
+   digest, created exclusively and fsynced, never rewritten — before it places any blob.
+2. It places each blob: written to ``tmp/``, fsynced, renamed into ``blobs/``.
+3. It commits the rows in one transaction, which first takes the database's write lock and then
+   checks, under it, that every blob is still in place (re-placing any a collection removed).
+4. It removes its journal.
+
+Blobs are removed only by :meth:`Catalogue.collect`, under the same write lock, and only those
+no row references and no live, unfinished journal intends.  So a committed sample always has
+its blobs; a crash before the commit leaves intents for every blob placed, which the next sweep
+collects; a crash after it leaves referenced blobs and a journal the sweep simply removes.
+Nothing depends on an atomic rename of a journal, so the same protocol holds for an object store
+(records as put-if-absent objects), where only a blob's own upload must be all-or-nothing.
 """
 
 from __future__ import annotations
@@ -19,22 +36,35 @@ import contextlib
 import hashlib
 import json
 import os
+import re
 import shutil
 import tempfile
+import time
 import uuid
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from sqlalchemy import Engine, create_engine, event, select, text
+from sqlalchemy import Engine, create_engine, event, select, text, update
 from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session, sessionmaker
 
-from selvedge.catalogue.models import SampleFile
+from selvedge.catalogue import faults
+from selvedge.catalogue.models import CatalogueState, SampleFile
 from selvedge.errors import InputError
 
 DATABASE_FILE = "catalogue.db"
 MIGRATIONS = Path(__file__).with_name("migrations")
+
+#: A journal record that ends the journal's protection of its blobs (it names no digest).
+DONE_RECORD = "done"
+#: Digests checked and removed under one hold of the write lock.
+COLLECT_BATCH = 500
+#: Temporary blobs named without a process id come from older versions; removed once this old (s).
+LEGACY_TEMP_AGE_S = 3600.0
+
+_DIGEST = re.compile(r"[0-9a-f]{64}")
+_OWNED = re.compile(r"^(journal|blob|ingest)-(\d+)-")
 
 
 def _sqlite_pragmas(dbapi_connection, _record) -> None:
@@ -55,6 +85,16 @@ def hash_file(path: Path, hasher=None):
     return hasher
 
 
+def lock_writes(session: Session) -> None:
+    """Take the database's write lock for the rest of the session's transaction.
+
+    A no-op update of the one state row: SQLite takes its database write lock and PostgreSQL a
+    row lock that every write (through :func:`~selvedge.catalogue.models.bump_generation`) also
+    needs, so whatever runs after this is ordered with every other write's commit.
+    """
+    session.execute(update(CatalogueState).where(CatalogueState.id == 1).values(generation=CatalogueState.generation))
+
+
 def _pid_alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
@@ -65,20 +105,130 @@ def _pid_alive(pid: int) -> bool:
     return True
 
 
+def _owner(name: str) -> int | None:
+    """The process id in a ``tmp/`` entry's name, or None for a name without one."""
+    match = _OWNED.match(name)
+    return int(match.group(2)) if match else None
+
+
+def _fsync_dir(folder: Path) -> None:
+    """Make the names in ``folder`` durable (a new entry survives a power cut once this returns)."""
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _write_once(path: Path) -> None:
+    """Create an empty record at ``path`` (kept if it exists).
+
+    The record has no content to flush, only its name: it is durable once its folder is fsynced
+    (:func:`_fsync_dir`), once for a whole batch of records.
+    """
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+    except FileExistsError:
+        return
+    os.close(fd)
+
+
 class Journal:
-    """The blobs one write has placed so far, kept on disk as it goes."""
+    """One write's intents: ``tmp/journal-<pid>-<hex>/``, one write-once record per blob.
 
-    def __init__(self, path: Path) -> None:
-        self.path = path
-        self.blobs: list[str] = []
-        self._save()
+    A record is an empty file named by the digest of a blob the write will reference, created
+    exclusively and made durable before that blob is placed.  Records are never rewritten, so no
+    crash can leave a journal half-written: each record is there or not, and its name is all it
+    says.  While its process lives and it has no :data:`DONE_RECORD`, a journal protects its
+    blobs from collection; once its process is dead, the sweep collects those no row references.
+    """
 
-    def record(self, digest: str) -> None:
-        self.blobs.append(digest)
-        self._save()
+    def __init__(self, folder: Path) -> None:
+        self.folder = folder
+        self.digests: set[str] = set()
 
-    def _save(self) -> None:
-        self.path.write_text(json.dumps({"pid": os.getpid(), "blobs": self.blobs}))
+    @classmethod
+    def create(cls, tmp: Path) -> Journal:
+        """A new, empty journal in ``tmp`` (named with this process's id for the sweep)."""
+        folder = tmp / f"journal-{os.getpid()}-{uuid.uuid4().hex}"
+        folder.mkdir()
+        _fsync_dir(tmp)
+        return cls(folder)
+
+    def record(self, digests: Iterable[str]) -> None:
+        """Make an intent for each digest durable; call before placing the blobs."""
+        new = [digest for digest in dict.fromkeys(digests) if digest not in self.digests]
+        for digest in new:
+            _write_once(self.folder / digest)
+        if new:
+            _fsync_dir(self.folder)
+        self.digests.update(new)
+
+    def finish(self) -> None:
+        """End the journal's protection: its blobs become candidates for collection."""
+        _write_once(self.folder / DONE_RECORD)
+        _fsync_dir(self.folder)
+
+    def remove(self) -> None:
+        """Remove the journal (again is a no-op)."""
+        _remove_journal(self.folder)
+
+
+@dataclass
+class JournalEntry:
+    """A journal as another process reads it from ``tmp/``."""
+
+    path: Path
+    pid: int | None
+    digests: set[str]
+    done: bool
+
+    @property
+    def alive(self) -> bool:
+        return self.pid is not None and self.pid > 0 and _pid_alive(self.pid)
+
+    @property
+    def protects(self) -> set[str]:
+        """The blobs this journal keeps from collection: all of a live, unfinished write's."""
+        return self.digests if self.alive and not self.done else set()
+
+    def remove(self) -> None:
+        if self.path.is_dir():
+            _remove_journal(self.path)
+        else:
+            self.path.unlink(missing_ok=True)
+
+
+def read_journal(path: Path) -> JournalEntry | None:
+    """The journal at ``path`` (a folder, or an older version's JSON file), None if it is gone."""
+    pid = _owner(path.name)
+    try:
+        if path.is_dir():
+            names = {entry.name for entry in path.iterdir()}
+            return JournalEntry(path, pid, {n for n in names if _DIGEST.fullmatch(n)}, DONE_RECORD in names)
+        record = json.loads(path.read_text())
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError):
+        record = {}  # an older version's journal caught mid-rewrite: it names no blob
+    blobs = record.get("blobs") if isinstance(record, dict) else None
+    digests = {str(d) for d in blobs or [] if _DIGEST.fullmatch(str(d))}
+    return JournalEntry(path, pid, digests, done=False)
+
+
+def _remove_journal(folder: Path) -> None:
+    """Remove a journal's records, the done record last (so it never protects again), then it."""
+    try:
+        names = sorted(entry.name for entry in folder.iterdir())
+    except FileNotFoundError:
+        return
+    names.sort(key=lambda name: name == DONE_RECORD)
+    for k, name in enumerate(names):
+        (folder / name).unlink(missing_ok=True)
+        if k == 0:
+            faults.reached("journal-removing")
+    with contextlib.suppress(FileNotFoundError):
+        folder.rmdir()
 
 
 @dataclass
@@ -89,45 +239,79 @@ class BlobStore:
     staging: Path
 
     def path(self, digest: str) -> Path:
-        if len(digest) != 64 or any(c not in "0123456789abcdef" for c in digest):
+        if not _DIGEST.fullmatch(digest):
             raise InputError(f"{digest!r} is not a content digest")
         return self.root / digest[:2] / digest
 
     def exists(self, digest: str) -> bool:
         return self.path(digest).is_file()
 
+    def place(self, digest: str, *, data: bytes | None = None, source: Path | None = None) -> bool:
+        """Put the content ``digest`` names in place (from ``data`` or the file ``source``).
+
+        Returns whether it was new (False when it was in place already).  The bytes are written
+        to ``tmp/``, fsynced and renamed into place, so a blob is complete or absent; content
+        that does not hash to ``digest`` (a source changed since it was hashed) is refused.
+        """
+        target = self.path(digest)
+        if target.is_file():
+            return False
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(dir=self.staging, prefix=f"blob-{os.getpid()}-")
+        try:
+            with os.fdopen(fd, "wb") as handle:
+                written = _write_content(handle, data, source)
+                handle.flush()
+                os.fsync(handle.fileno())
+            if written != digest:
+                raise InputError(f"{source or 'content'} changed while it was being stored; store it again")
+            faults.reached("blob-temp-written")
+            os.chmod(name, 0o644)
+            os.replace(name, target)
+        except BaseException:
+            Path(name).unlink(missing_ok=True)
+            raise
+        _fsync_dir(target.parent)
+        faults.reached("blob-placed")
+        return True
+
     def put_bytes(self, data: bytes) -> tuple[str, bool]:
         """Store ``data``; returns (digest, whether it was new)."""
         digest = hashlib.sha256(data).hexdigest()
-        target = self.path(digest)
-        if target.is_file():
-            return digest, False
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, name = tempfile.mkstemp(dir=self.staging, prefix="blob.")
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.chmod(name, 0o644)
-        os.replace(name, target)
-        return digest, True
+        return digest, self.place(digest, data=data)
 
     def put_file(self, path: Path) -> tuple[str, bool]:
-        """Store a file's content (read in chunks to hash, then copied)."""
+        """Store a file's content; returns (digest, whether it was new)."""
         digest = hash_file(path).hexdigest()
-        target = self.path(digest)
-        if target.is_file():
-            return digest, False
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, name = tempfile.mkstemp(dir=self.staging, prefix="blob.")
-        os.close(fd)
-        shutil.copyfile(path, name)
-        os.chmod(name, 0o644)
-        os.replace(name, target)
-        return digest, True
+        return digest, self.place(digest, source=path)
 
-    def remove(self, digest: str) -> None:
-        self.path(digest).unlink(missing_ok=True)
+    def remove(self, digest: str) -> bool:
+        """Remove a blob; returns whether it was there.  Only :meth:`Catalogue.collect` should."""
+        try:
+            self.path(digest).unlink()
+        except FileNotFoundError:
+            return False
+        return True
+
+    def digests(self) -> Iterator[str]:
+        """Every stored blob's digest."""
+        for shard in self.root.glob("??"):
+            yield from (blob.name for blob in shard.iterdir() if _DIGEST.fullmatch(blob.name))
+
+
+def _write_content(handle, data: bytes | None, source: Path | None) -> str:
+    """Write ``data`` or the file ``source`` to ``handle``; returns the SHA-256 of what was written."""
+    hasher = hashlib.sha256()
+    if data is not None:
+        hasher.update(data)
+        handle.write(data)
+        return hasher.hexdigest()
+    assert source is not None, "content comes from data or a source file"
+    with open(source, "rb") as reader:
+        for chunk in iter(lambda: reader.read(1 << 20), b""):
+            hasher.update(chunk)
+            handle.write(chunk)
+    return hasher.hexdigest()
 
 
 @dataclass
@@ -155,76 +339,110 @@ class Catalogue:
 
     @contextlib.contextmanager
     def journal(self) -> Iterator[Journal]:
-        """Record the blobs a write places; on failure remove those nothing references.
+        """A journal for one write, removed when the block ends.
 
-        Call :meth:`Journal.record` for each newly placed blob *before* the
-        database write that references it is committed.  If the process dies
-        instead, :meth:`sweep` finds the journal of a dead process and does
-        the removal then.
+        Record each blob (:meth:`Journal.record`) before placing it.  If the block raises, the
+        write is given up (:meth:`release`); if the process dies, the next sweep does that.
         """
-        journal = Journal(self.tmp / f"journal-{os.getpid()}-{uuid.uuid4().hex}.json")
+        journal = Journal.create(self.tmp)
         try:
             yield journal
         except BaseException:
-            self._remove_unreferenced(journal.blobs)
-            journal.path.unlink(missing_ok=True)
+            # The write's own error is what the caller needs; a failing clean-up leaves the
+            # journal, finished or not, to the sweep once this process is gone.
+            with contextlib.suppress(Exception):
+                self.release(journal)
             raise
-        journal.path.unlink(missing_ok=True)
+        journal.remove()
 
-    def _remove_unreferenced(self, digests: list[str]) -> None:
-        if not digests:
-            return
+    def release(self, journal: Journal) -> int:
+        """Give up a write: end its journal's protection, collect its blobs, remove it."""
+        journal.finish()
+        removed = self.collect(journal.digests)
+        journal.remove()
+        return removed
+
+    def journals(self) -> list[JournalEntry]:
+        """The journals in ``tmp/`` (this process's included)."""
+        entries = (read_journal(path) for path in sorted(self.tmp.glob("journal-*")))
+        return [entry for entry in entries if entry is not None]
+
+    def collect(self, digests: Iterable[str]) -> int:
+        """Remove those of ``digests`` no row references and no write in progress intends.
+
+        The check and the removal run holding the database's write lock (:func:`lock_writes`),
+        the lock an ingest also holds from before it checks that its blobs are in place until
+        its rows are committed.  So a blob goes only if no committed row references it, and an
+        ingest that found or placed it earlier puts it back before its commit.  Returns how many
+        blobs were removed.
+        """
+        pending = sorted({digest for digest in digests if _DIGEST.fullmatch(digest)})
+        removed = 0
+        for start in range(0, len(pending), COLLECT_BATCH):
+            removed += self._collect_batch(pending[start : start + COLLECT_BATCH])
+        return removed
+
+    def _collect_batch(self, digests: list[str]) -> int:
         with self.session() as session:
-            referenced = set(
-                session.scalars(select(SampleFile.digest).where(SampleFile.digest.in_(digests))).all()
-            )
-        for digest in digests:
-            if digest not in referenced:
-                self.blobs.remove(digest)
+            lock_writes(session)
+            intended = set().union(*(entry.protects for entry in self.journals()))
+            referenced = set(session.scalars(select(SampleFile.digest).where(SampleFile.digest.in_(digests))))
+            removed = sum(self.blobs.remove(d) for d in digests if d not in intended and d not in referenced)
+            session.rollback()  # the transaction only held the lock; it wrote nothing
+        return removed
 
     def sweep(self) -> int:
-        """Finish what crashed writes left: remove the unreferenced blobs of dead journals.
+        """Finish what dead processes left in ``tmp/``; returns the number of journals cleaned.
 
-        Returns the number of journals cleaned.
+        The blobs of dead journals that no row references are collected — this is where
+        garbage is collected on open: a dead write's journal names exactly the blobs it may
+        have left, so the sweep costs nothing when no write crashed and never scans ``blobs/``
+        (a full scan is :meth:`collect_garbage`).  Then dead processes' temporary blobs and
+        staging folders are removed.
         """
-        cleaned = 0
-        for journal in sorted(self.tmp.glob("journal-*.json")):
-            try:
-                record = json.loads(journal.read_text())
-            except (OSError, ValueError):
-                record = {"pid": -1, "blobs": []}
-            if record.get("pid", -1) > 0 and _pid_alive(int(record["pid"])):
-                continue
-            self._remove_unreferenced([str(d) for d in record.get("blobs", [])])
-            journal.unlink(missing_ok=True)
-            cleaned += 1
-        for leftover in self.tmp.glob("ingest-*"):
-            pid = leftover.name.split("-")[1] if leftover.name.count("-") >= 2 else ""
-            if pid.isdigit() and not _pid_alive(int(pid)):
-                shutil.rmtree(leftover, ignore_errors=True)
-        return cleaned
+        dead = [entry for entry in self.journals() if not entry.alive]
+        if dead:
+            self.collect(set().union(*(entry.digests for entry in dead)))
+        for entry in dead:
+            entry.remove()
+        self._sweep_leftovers()
+        return len(dead)
+
+    def _sweep_leftovers(self) -> None:
+        for entry in self.tmp.iterdir():
+            pid = _owner(entry.name)
+            if entry.name.startswith("journal-"):
+                continue  # journals are the collection's, above
+            dead = pid is not None and not _pid_alive(pid)
+            if dead or (pid is None and entry.name.startswith("blob.") and _older_than(entry, LEGACY_TEMP_AGE_S)):
+                _remove_entry(entry)
 
     def collect_garbage(self) -> int:
-        """Remove blobs no file row references (after deletes). Returns how many."""
-        with self.session() as session:
-            referenced = set(session.scalars(select(SampleFile.digest).distinct()).all())
-        live_journals = set()
-        for journal in self.tmp.glob("journal-*.json"):
-            try:
-                live_journals.update(json.loads(journal.read_text()).get("blobs", []))
-            except (OSError, ValueError):
-                continue
-        removed = 0
-        for shard in self.blobs.root.glob("??"):
-            for blob in shard.iterdir():
-                if blob.name not in referenced and blob.name not in live_journals:
-                    blob.unlink(missing_ok=True)
-                    removed += 1
-        return removed
+        """Remove every blob no row references and no write in progress intends; returns how many.
+
+        A full scan of ``blobs/`` (for a ``gc`` command, e.g. on a catalogue that crashed under
+        an older version); opening a catalogue does not run it, the sweep's targeted collection
+        is enough for everything this version writes.
+        """
+        return self.collect(list(self.blobs.digests()))
 
     def staging_folder(self) -> Path:
         """A fresh folder under tmp/ for one ingest (named with our pid for the sweep)."""
         return Path(tempfile.mkdtemp(prefix=f"ingest-{os.getpid()}-", dir=self.tmp))
+
+
+def _remove_entry(path: Path) -> None:
+    if path.is_dir():
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        path.unlink(missing_ok=True)
+
+
+def _older_than(path: Path, seconds: float) -> bool:
+    try:
+        return time.time() - path.stat().st_mtime > seconds
+    except FileNotFoundError:
+        return False
 
 
 def default_url(root: Path) -> str:
@@ -269,7 +487,7 @@ def open_catalogue(root: Path, *, url: str | None = None, create: bool = True) -
 
 
 #: The newest migration's revision (tests check it is Alembic's head).
-HEAD_REVISION = "0002"
+HEAD_REVISION = "0003"
 
 
 def schema_revision(engine: Engine) -> str | None:

@@ -1,0 +1,205 @@
+"""A real ``selvedge ingest`` killed with SIGKILL at every step of its write, and at random moments.
+
+Each case copies a catalogue holding one sample (A), then ingests a capture (B) made of A's
+photographs under other lights — so B shares A's photo blobs and places new map blobs — and
+kills the process: at a named step through the test-only hook ``SELVEDGE_FAULT``
+(:mod:`selvedge.catalogue.faults`), or a random (seeded) delay after its write began.  Reopening
+the catalogue must then leave it whole: the database intact, every file of every sample in
+place, no blob that no row references, nothing left in ``tmp/``.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+from sqlalchemy import select, text
+
+from selvedge.catalogue import faults
+from selvedge.catalogue.ingest import ingest_capture
+from selvedge.catalogue.models import Sample, SampleFile
+from selvedge.catalogue.store import open_catalogue
+from selvedge.synth import synthesize
+
+SIZE = (64, 64)
+SELVEDGE = Path(sys.executable).with_name("selvedge")
+
+#: The steps of an ingest's write, in order; a kill at each must be survived.
+INGEST_STEPS = faults.STEPS[: faults.STEPS.index("journal-removing") + 1]
+#: From here on the kill lands after the commit: B must be in the catalogue.
+FIRST_COMMITTED = INGEST_STEPS.index("committed")
+#: Random kills, each with its own seed.
+RANDOM_KILLS = 10
+
+
+@dataclass
+class Seeded:
+    """A closed catalogue with sample A, and the capture B that shares A's photographs."""
+
+    root: Path
+    sample_a: str
+    capture_a: Path
+    capture_b: Path
+
+
+def relit_copy(capture: Path, target: Path, *, degrees: float = 7.0) -> Path:
+    """The same photographs with every light's tilt turned: a new capture sharing the photo blobs."""
+    shutil.copytree(capture, target, ignore=shutil.ignore_patterns("truth"))
+    toml = target / "capture.toml"
+    toml.write_text(re.sub(r"tilt = ([-\d.]+)", lambda m: f"tilt = {float(m.group(1)) + degrees:.1f}",
+                           toml.read_text()))
+    return target
+
+
+def build_seeded(base: Path) -> Seeded:
+    """Catalogue with sample A; capture B (A's photographs relit)."""
+    capture_a = synthesize(base / "capture-a", kind="jersey", size=SIZE, seed=3)
+    capture_b = relit_copy(capture_a, base / "capture-b")
+    catalogue = open_catalogue(base / "catalogue")
+    try:
+        sample_a = ingest_capture(catalogue, capture_a).sample_id
+    finally:
+        catalogue.close()
+    return Seeded(base / "catalogue", sample_a, capture_a, capture_b)
+
+
+@pytest.fixture(scope="module")
+def seeded(tmp_path_factory) -> Seeded:
+    return build_seeded(tmp_path_factory.mktemp("seeded"))
+
+
+@pytest.fixture
+def root(seeded, tmp_path) -> Path:
+    """A fresh copy of the seeded catalogue for one case."""
+    return Path(shutil.copytree(seeded.root, tmp_path / "catalogue"))
+
+
+def ingest_command(root: Path, *folders: Path) -> list[str]:
+    return [str(SELVEDGE), "ingest", "--catalogue", str(root), *map(str, folders)]
+
+
+def fault_env(**variables: str) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if k not in (faults.FAULT_ENV, faults.PAUSE_ENV)}
+    return {**env, **variables}
+
+
+def wait_for(path: Path, process: subprocess.Popen, limit_s: float = 120.0) -> None:
+    """Wait until ``path`` exists (the process paused there); fail if the process ends first."""
+    deadline = time.monotonic() + limit_s
+    while not path.exists():
+        if process.poll() is not None:
+            raise AssertionError(f"the process ended ({process.returncode}) before {path.name}")
+        if time.monotonic() > deadline:
+            process.kill()
+            raise AssertionError(f"{path.name} did not appear")
+        time.sleep(0.005)
+
+
+def assert_whole(root: Path) -> dict[str, set[str]]:
+    """Reopen the catalogue and check it is whole; returns each sample's file digests."""
+    catalogue = open_catalogue(root)
+    try:
+        with catalogue.session() as session:
+            assert session.execute(text("PRAGMA integrity_check")).scalar() == "ok"
+            files: dict[str, set[str]] = {sample_id: set() for sample_id in session.scalars(select(Sample.id))}
+            for sample_id, digest in session.execute(select(SampleFile.sample_id, SampleFile.digest)):
+                files[sample_id].add(digest)
+        referenced = set().union(*files.values())
+        stored = set(catalogue.blobs.digests())
+        assert referenced - stored == set(), "a sample lacks a blob"
+        assert stored - referenced == set(), "an orphan blob (no row references it)"
+        assert list(catalogue.tmp.iterdir()) == [], "something was left in tmp/"
+    finally:
+        catalogue.close()
+    return files
+
+
+def assert_recovers(root: Path, seeded: Seeded, files: dict[str, set[str]], *, b_committed: bool) -> None:
+    """A is intact, B is in exactly when the kill came after its commit, and B can be ingested now."""
+    assert seeded.sample_a in files and len(files) == (2 if b_committed else 1)
+    catalogue = open_catalogue(root)
+    try:
+        result = ingest_capture(catalogue, seeded.capture_b)
+        assert result.created == (len(files) == 1)
+    finally:
+        catalogue.close()
+    assert len(assert_whole(root)) == 2
+
+
+@pytest.mark.parametrize("step", INGEST_STEPS)
+def test_kill_at_each_step_of_an_ingest(seeded, root, step):
+    run = subprocess.run(ingest_command(root, seeded.capture_b), env=fault_env(SELVEDGE_FAULT=step),
+                         capture_output=True, text=True)
+    assert run.returncode == -signal.SIGKILL, run.stderr  # the step was reached, and the kill landed there
+    files = assert_whole(root)
+    assert_recovers(root, seeded, files, b_committed=INGEST_STEPS.index(step) >= FIRST_COMMITTED)
+
+
+DELETE = """
+import sys
+from pathlib import Path
+from selvedge.catalogue.samples import delete_sample
+from selvedge.catalogue.store import open_catalogue
+delete_sample(open_catalogue(Path(sys.argv[1])), sample_id=sys.argv[2])
+"""
+
+
+@pytest.mark.parametrize("step", ["delete-journalled", "delete-committed"])
+def test_kill_during_a_delete(seeded, root, step):
+    """A delete killed before its commit keeps A whole; after it, the next open collects A's blobs."""
+    catalogue = open_catalogue(root)
+    try:
+        sample_b = ingest_capture(catalogue, seeded.capture_b).sample_id
+    finally:
+        catalogue.close()
+    run = subprocess.run([sys.executable, "-c", DELETE, str(root), seeded.sample_a],
+                         env=fault_env(SELVEDGE_FAULT=step), capture_output=True, text=True)
+    assert run.returncode == -signal.SIGKILL, run.stderr
+    files = assert_whole(root)
+    assert sample_b in files and (seeded.sample_a in files) == (step == "delete-journalled")
+
+
+@pytest.mark.parametrize("seed", range(RANDOM_KILLS))
+def test_kill_at_a_random_moment_of_the_write(seeded, tmp_path, seed):
+    """Paused as its write begins, resumed, then killed after a random delay.
+
+    When a delay lets the ingest finish first (a fast machine), the case starts again on a fresh
+    copy with half the delay range, so each case ends with a real kill inside the write.
+    """
+    rng = random.Random(seed)
+    limit_s = 0.15
+    for attempt in range(6):
+        root = Path(shutil.copytree(seeded.root, tmp_path / f"catalogue-{attempt}"))
+        returncode = kill_after(root, seeded.capture_b, tmp_path / f"pause-{attempt}", rng.uniform(0.0, limit_s))
+        files = assert_whole(root)
+        if returncode == -signal.SIGKILL:
+            assert seeded.sample_a in files  # B may or may not have been committed
+            return
+        assert returncode == 0 and len(files) == 2
+        limit_s /= 2
+    raise AssertionError("no kill landed inside the write")
+
+
+def kill_after(root: Path, capture: Path, pause: Path, delay_s: float) -> int:
+    """Run the ingest paused at the start of its write; resume it, SIGKILL it ``delay_s`` later."""
+    pause.mkdir()
+    env = fault_env(SELVEDGE_PAUSE=f"store-begin:{pause}")
+    process = subprocess.Popen(ingest_command(root, capture), env=env, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.DEVNULL)
+    try:
+        wait_for(pause / "store-begin.paused", process)
+        (pause / "store-begin.resume").touch()
+        time.sleep(delay_s)
+        process.send_signal(signal.SIGKILL)
+    finally:
+        process.wait()
+    return process.returncode
