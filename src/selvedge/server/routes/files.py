@@ -64,9 +64,8 @@ async def get_file(
     if not path.is_file():
         raise missing
     etag = f'"{digest}"'
-    headers = {"ETag": etag, "Cache-Control": CACHE_CONTROL, "X-Content-Type-Options": "nosniff"}
-    if row.media_type == "text/html":
-        headers["Content-Security-Policy"] = "sandbox"  # capture reports are shown, never scripted
+    # nosniff, and the CSP of a file (a capture report's: sandboxed) come from selvedge.server.headers.
+    headers = {"ETag": etag, "Cache-Control": CACHE_CONTROL}
     if _matches(if_none_match, etag):
         return Response(status_code=304, headers=headers)
     return FileResponse(path, media_type=row.media_type, headers=headers)
