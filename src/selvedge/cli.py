@@ -3,13 +3,21 @@
 User errors (bad files, bad options) end with one line on stderr and exit
 status 2; nothing is left half-written, because every command writes
 through :mod:`selvedge.files`.
+
+SIGINT, SIGTERM and SIGHUP end a command with one line on stderr saying what
+was interrupted, and exit status 130, 143 or 129 (128 + the signal's number):
+:func:`main` turns each into an :class:`Interrupted` exception, so every
+``with`` block unwinds and removes its temporaries.  A signal the caller
+chose to ignore (``nohup``) stays ignored.
 """
 
 from __future__ import annotations
 
 import json
+import signal
 import sys
-from collections.abc import Iterator
+import warnings
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Optional
@@ -98,6 +106,82 @@ def fail(message: str) -> None:
     raise SystemExit(2)
 
 
+#: The signals that end a command cleanly, and the exit status of each (128 + its number).
+SIGNALS = {signal.SIGINT: 130, signal.SIGTERM: 143, signal.SIGHUP: 129}
+
+
+class Interrupted(BaseException):
+    """A signal ended the command (raised by the handlers :func:`main` installs).
+
+    A BaseException, like KeyboardInterrupt, so ``except Exception`` blocks let
+    it through while ``finally`` and ``with`` blocks clean up.
+    """
+
+    def __init__(self, signum: int) -> None:
+        self.signum = int(signum)
+        super().__init__(signal.Signals(self.signum).name)
+
+    @property
+    def name(self) -> str:
+        return signal.Signals(self.signum).name
+
+    @property
+    def status(self) -> int:
+        return 128 + self.signum  # 130 SIGINT, 143 SIGTERM, 129 SIGHUP
+
+
+class _Activity:
+    """What the running command is doing, for the line an interruption prints."""
+
+    doing: str = ""
+    outcome: Optional[Callable[[], str]] = None
+
+    @classmethod
+    def set(cls, doing: str, outcome: Optional[Callable[[], str]] = None) -> None:
+        cls.doing, cls.outcome = doing, outcome
+
+    @classmethod
+    def describe(cls) -> str:
+        text = f" while {cls.doing}" if cls.doing else ""
+        if cls.outcome is not None:
+            try:
+                text += f"; {cls.outcome()}"
+            except Exception:  # never let the report of an interruption fail
+                pass
+        return text
+
+
+def _raise_interrupted(signum: int, frame) -> None:
+    from selvedge.files import interrupt
+
+    # The first signal decides; later ones would only interrupt the clean-up it starts.
+    for other in SIGNALS:
+        signal.signal(other, signal.SIG_IGN)
+    interrupt(Interrupted(signum))  # at once, or when a step that must not be split ends
+
+
+@contextmanager
+def _signals_raise() -> Iterator[None]:
+    """Turn SIGINT, SIGTERM and SIGHUP into :class:`Interrupted`; restore the previous handlers after."""
+    previous = {}
+    for signum in SIGNALS:
+        try:
+            current = signal.getsignal(signum)
+            if current is signal.SIG_IGN:  # e.g. nohup: the caller wants this signal ignored
+                continue
+            previous[signum] = signal.signal(signum, _raise_interrupted)
+        except (ValueError, OSError):  # not the main thread, or not settable here
+            continue
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            try:
+                signal.signal(signum, handler if handler is not None else signal.SIG_DFL)
+            except (ValueError, OSError):
+                pass
+
+
 @app.command()
 def capture(
     folder: Annotated[Path, typer.Argument(help="Capture folder (capture.toml, DiLiGenT or .lp layout).")],
@@ -119,12 +203,26 @@ def capture(
         typer.Option(help="Remove the best-fit surface of this degree (2: a bowl) from the height, for swatches "
                      "that lay flat; 0 turns off the capture's own flatten. A correction, not a calibration."),
     ] = None,
+    allow_dark: Annotated[
+        bool, typer.Option(help="Use images that are black (a light that did not fire, a capped lens) instead of refusing them.")
+    ] = False,
+    allow_saturated: Annotated[
+        bool, typer.Option(help="Use images that are almost entirely at full scale (overexposed) instead of refusing them.")
+    ] = False,
     overwrite: Annotated[bool, typer.Option(help="Replace an existing output folder.")] = False,
 ) -> None:
     """Recover albedo, normal and height maps from photographs under known lights."""
     from selvedge.capture.formats import detect_format
     from selvedge.capture.pipeline import run_capture
 
+    existed = output.exists()
+
+    def outcome() -> str:
+        if not existed and output.exists():
+            return f"the maps were already complete in {output}"
+        return f"nothing was written; {output} is unchanged" if existed else "nothing was written"
+
+    _Activity.set(f"capturing {folder}", outcome)
     out.print(f"reading {folder} ({detect_format(folder)} layout)")
     with _progress_bar() as bar:
         result = run_capture(
@@ -138,7 +236,10 @@ def capture(
             color_space=color_space,
             flatten=flatten,
             outside_files=True,
+            allow_dark=allow_dark,
+            allow_saturated=allow_saturated,
         )
+    _Activity.set("")
     for warning in result.warnings:
         console.print(f"[yellow]warning:[/] {warning}", markup=True, highlight=False)
     record = result.record
@@ -415,27 +516,52 @@ def ingest(
         fail("--name names one sample; give one folder with it, or set names in each capture.toml")
     metadata = parse_meta_options(meta or [])
     normalise_metadata(metadata)  # refuse bad values before any work
+    # What an interruption reports: the folders done, the one it stopped (whose
+    # ingest leaves nothing: the catalogue removes what it had placed), the rest.
+    done_added: list[str] = []
+    done_existing: list[str] = []
+    current: list[int] = []  # the index of the folder being ingested
+
+    def outcome() -> str:
+        parts = [f"added: {', '.join(done_added) if done_added else 'none'}"]
+        if done_existing:
+            parts.append(f"already in: {', '.join(done_existing)}")
+        if current:
+            parts.append(f"{folders[current[0]].name} left nothing")
+            rest = folders[current[0] + 1:]
+            if rest:
+                parts.append(f"not started: {', '.join(f.name for f in rest)}")
+        return "; ".join(parts)
+
+    _Activity.set(f"opening the catalogue {catalogue}", outcome)
     store = open_catalogue(catalogue, url=database_url)
     added = skipped = 0
     try:
         with _progress_bar() as bar:
             task = bar.add_task("Ingesting", total=len(folders))
-            for folder in folders:
+            for index, folder in enumerate(folders):
+                current[:] = [index]
+                _Activity.set(f"ingesting {folder.name}", outcome)
                 result = ingest_capture(
                     store, folder, name=name, metadata=metadata, pixel_size_mm=pixel_size, method=method,
                     outside_files=True,
                 )
+                current.clear()
                 if result.created:
                     added += 1
+                    done_added.append(folder.name)
                     out.print(f"added   {result.sample_id}  {result.name}")
                 else:
                     skipped += 1
+                    done_existing.append(folder.name)
                     out.print(f"exists  {result.sample_id}  {result.name} (same capture, not added again)")
                 for warning in result.warnings:
                     console.print(f"[yellow]warning:[/] {folder.name}: {warning}", markup=True, highlight=False)
                 bar.advance(task)
+        _Activity.set(f"closing the catalogue {catalogue}", outcome)
     finally:
         store.close()
+    _Activity.set("")
     out.print(f"{added} added, {skipped} already in {catalogue}")
 
 
@@ -512,17 +638,25 @@ def serve(
 @token_app.command("create")
 def token_create(
     name: Annotated[str, typer.Option(help="Who or what uses the token.")] = "default",
+    expires_days: Annotated[
+        Optional[float],
+        typer.Option("--expires-days", metavar="DAYS",
+                     help="Days until the token stops working (default: never; revoke it to end it)."),
+    ] = None,
     catalogue: CatalogueOption = Path("catalogue"),
     database_url: DatabaseOption = None,
 ) -> None:
     """Create a bearer token for writes; it is printed once, keep it."""
     from selvedge.catalogue.store import open_catalogue
-    from selvedge.catalogue.tokens import create_token
+    from selvedge.catalogue.tokens import MAX_EXPIRES_DAYS, create_token
 
+    if expires_days is not None and not (np.isfinite(expires_days) and 0 < expires_days <= MAX_EXPIRES_DAYS):
+        fail(f"--expires-days {expires_days:g} is out of range; give more than 0 and at most {MAX_EXPIRES_DAYS} "
+             "days, or leave it out for a token that does not expire")
     store = open_catalogue(catalogue, url=database_url)
     try:
         with store.session() as session:
-            token = create_token(session, name=name)
+            token = create_token(session, name=name, expires_days=expires_days)
     finally:
         store.close()
     out.print(token)
@@ -662,10 +796,22 @@ def _error_line(exc: BaseException) -> tuple[str, int]:
     return f"internal error ({type(exc).__name__}: {exc}); please report it", 1
 
 
+def _interrupted_line(exc: Interrupted) -> str:
+    return f"interrupted ({exc.name}){_Activity.describe()}"
+
+
 def main() -> None:
     """Entry point: run the app; anything that ends it early is one line on stderr."""
+    # A command reports problems in its own words: library warnings (NumPy's
+    # floating-point ones above all) are never printed.
+    warnings.simplefilter("ignore", RuntimeWarning)
     try:
-        app(standalone_mode=False)
+        with _signals_raise():
+            try:
+                status = app(standalone_mode=False)
+            except Interrupted as exc:
+                sys.stderr.write(_interrupted_line(exc) + "\n")
+                raise SystemExit(exc.status) from None
     except typer.Exit as exc:
         raise SystemExit(exc.exit_code) from None
     except typer.Abort:
@@ -673,10 +819,18 @@ def main() -> None:
         raise SystemExit(130) from None
     except SystemExit:
         raise
+    except Interrupted as exc:  # a signal that arrived while the line above was written
+        raise SystemExit(exc.status) from None
     except BaseException as exc:
         message, status = _error_line(exc)
         sys.stderr.write(f"error: {message}\n")
         raise SystemExit(status) from None
+    # Without standalone mode Typer returns the exit status of what it caught
+    # (130 for a KeyboardInterrupt raised by code, not by our handler): keep it.
+    if isinstance(status, int) and status:
+        if status == 130:
+            sys.stderr.write(f"interrupted{_Activity.describe()}\n")
+        raise SystemExit(status)
 
 
 if __name__ == "__main__":

@@ -101,9 +101,35 @@ def read_capture_folder(folder: Path, *, outside_files: bool = False) -> Capture
     folder = Path(folder)
     kind = detect_format(folder)
     if kind == FORMAT_TOML:
-        return read_capture_toml(folder, outside_files=outside_files)
-    reader = {FORMAT_DILIGENT: read_diligent, FORMAT_LP: read_lp}[kind]
-    return reader(folder)
+        spec = read_capture_toml(folder, outside_files=outside_files)
+    else:
+        spec = {FORMAT_DILIGENT: read_diligent, FORMAT_LP: read_lp}[kind](folder)
+    check_distinct_images(spec.images)
+    return spec
+
+
+def check_distinct_images(images: tuple[Path, ...] | list[Path]) -> None:
+    """Refuse a capture that lists one photograph more than once (by any spelling of its path).
+
+    One photograph cannot have been taken under two lights: listing it twice
+    is a copy-and-paste slip in the light file, and would bias the fit.
+    """
+    seen: dict[Any, int] = {}
+    for k, path in enumerate(images, start=1):
+        try:
+            stat = path.stat()
+            key: Any = (stat.st_dev, stat.st_ino)  # also catches hard links and symlinks to one file
+        except OSError:
+            key = Path(path).resolve()
+        if key in seen:
+            first = seen[key]
+            same = Path(images[first - 1]).name
+            name = path.name if path.name == same else f"{same} (as {path.name})"
+            raise InputError(
+                f"{name} is listed twice (images {first} and {k}); each image must be its own photograph "
+                "under its own light"
+            )
+        seen[key] = k
 
 
 def _image_path(folder: Path, name: str, source: str, *, what: str = "image", outside: bool = False) -> Path:

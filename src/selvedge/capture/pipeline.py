@@ -28,7 +28,7 @@ from selvedge.capture.formats import CaptureSpec, decide_color_space, read_captu
 from selvedge.capture.illumination import FlatField, Illumination
 from selvedge.capture.lights import validate_lights
 from selvedge.errors import InputError
-from selvedge.files import atomic_directory
+from selvedge.files import atomic_directory, uninterrupted
 from selvedge.maps import encoding
 from selvedge.maps.io import (
     DEFAULT_MAX_PIXELS, encode_png, full_scale, probe_image, read_image, read_tiff, write_png, write_tiff,
@@ -42,7 +42,132 @@ DEFAULT_SATURATION = 0.995
 #: Longest side of the map previews embedded in report.html.
 PREVIEW_SIZE = 512
 
+#: An image is black when its brightest pixels (the 99.9th percentile) stay under this fraction
+#: of full scale: its light did not fire, the lens was capped, the exposure was far too short.
+BLACK_LEVEL = 0.01
+#: An image is saturated when at least this fraction of its pixels is clipped in some channel.
+SATURATED_PIXELS = 0.95
+#: NaN and infinite samples (float images) are left out of the fit as missing observations
+#: while they are at most this fraction of an image's samples; an image with more is refused.
+NONFINITE_LIMIT = 0.01
+#: Pixels of each image sampled (on a regular grid) to measure its brightness and clipping.
+STATS_PIXELS = 1 << 18
+
 Progress = Callable[[str, int, int], None]
+
+
+@dataclass(frozen=True)
+class ImageStats:
+    """What one decoded image says about its usability (see :func:`check_images`)."""
+
+    name: str
+    bright: float  # 99.9th percentile of the finite samples, fraction of full scale
+    clipped: float  # fraction of pixels clipped in some channel
+    nonfinite: int  # NaN or infinite samples (inside the mask, if any)
+    samples: int  # samples counted for ``nonfinite``
+
+
+def image_stats(name: str, image: np.ndarray, *, saturation: float, mask: np.ndarray | None = None) -> ImageStats:
+    """Brightness, clipping and non-finite samples of one image, from a grid sample (NaN/inf: every sample).
+
+    For integer images a sample is clipped at ``saturation`` of full scale;
+    float images have no full scale, so a plateau at the image's own maximum
+    counts as clipped.
+    """
+    height, width = image.shape[:2]
+    stride = max(1, int(np.sqrt(height * width / STATS_PIXELS)))
+    sub = image[::stride, ::stride]
+    grid = sub.reshape(sub.shape[0], sub.shape[1], -1)
+    top = full_scale(image.dtype)
+    nonfinite = 0
+    samples = image.size if mask is None else int(mask.sum()) * (image.size // (height * width))
+    if image.dtype.kind == "f":
+        bad = ~np.isfinite(image)
+        if mask is not None:
+            bad = bad[mask]
+        nonfinite = int(np.count_nonzero(bad))
+        finite = np.isfinite(grid)
+        values = grid[finite]
+        clip = float(values.max()) if values.size else 0.0
+        clipped_px = (np.where(finite, grid, -np.inf) >= clip).any(axis=2) if clip > 0 else np.zeros(grid.shape[:2], bool)
+    else:
+        values = grid.ravel()
+        clipped_px = (grid >= saturation * top).any(axis=2)
+    bright = float(np.percentile(values, 99.9)) / top if values.size else 0.0
+    return ImageStats(name, bright, float(clipped_px.mean()), nonfinite, samples)
+
+
+def _names(stats: list[ImageStats], limit: int = 3) -> str:
+    names = [s.name for s in stats]
+    if len(names) <= limit:
+        return " and ".join([", ".join(names[:-1]), names[-1]]) if len(names) > 1 else names[0]
+    return f"{', '.join(names[:limit])} and {len(names) - limit} more"
+
+
+def check_images(
+    stats: list[ImageStats], *, allow_dark: bool = False, allow_saturated: bool = False
+) -> list[str]:
+    """Refuse an unusable image set (InputError); returns warnings for what is used anyway.
+
+    - NaN or infinite samples: never usable.  Up to :data:`NONFINITE_LIMIT` of
+      an image's samples (an HDR merge's dead pixels) are left out of the fit
+      like saturated samples, with a warning; an image with more is refused.
+    - Black images (:data:`BLACK_LEVEL`) are refused unless ``allow_dark``.
+    - Saturated images (:data:`SATURATED_PIXELS`) are refused unless ``allow_saturated``.
+    """
+    warnings: list[str] = []
+    for s in stats:
+        if s.samples and s.nonfinite / s.samples > NONFINITE_LIMIT:
+            raise InputError(
+                f"{s.name}: {s.nonfinite / s.samples:.1%} of its samples are NaN or infinite, which no "
+                f"photograph holds; re-export it with finite values (up to {NONFINITE_LIMIT:.0%} are left out "
+                "as missing observations)"
+            )
+    nonfinite = [s for s in stats if s.nonfinite]
+    if nonfinite:
+        total = sum(s.nonfinite for s in nonfinite)
+        warnings.append(
+            f"{total:,} NaN or infinite sample(s) in {_names(nonfinite)}; they were left out of the fit "
+            "as missing observations"
+        )
+    every = len(stats)
+    dark = [s for s in stats if s.bright < BLACK_LEVEL]
+    if dark:
+        level = max(s.bright for s in dark)
+        if not allow_dark:
+            if len(dark) == every:
+                raise InputError(
+                    f"every image is black (the brightest pixels reach {level:.1%} of full scale): the lights "
+                    "did not fire, the lens is capped or the exposure is far too short; pass --allow-dark to "
+                    "use them anyway"
+                )
+            one = len(dark) == 1
+            raise InputError(
+                f"{_names(dark)} {'is' if one else 'are'} black (the brightest pixels reach {level:.1%} of full "
+                f"scale): {'its light' if one else 'their lights'} did not fire or the exposure is far too short; "
+                f"reshoot {'it' if one else 'them'}, or pass --allow-dark to use {'it' if one else 'them'} anyway"
+            )
+        warnings.append(f"{_names(dark)} {'is' if len(dark) == 1 else 'are'} black; used anyway (--allow-dark)")
+    saturated = [s for s in stats if s.clipped >= SATURATED_PIXELS and s not in dark]
+    if saturated:
+        share = min(s.clipped for s in saturated)
+        if not allow_saturated:
+            if len(saturated) == every:
+                raise InputError(
+                    f"every image is saturated (at least {share:.0%} of each one's pixels at full scale): "
+                    "lower the exposure or the lights' power; pass --allow-saturated to use them anyway"
+                )
+            one = len(saturated) == 1
+            raise InputError(
+                f"{_names(saturated)} {'is' if one else 'are'} saturated ({share:.0%} of the pixels at full scale "
+                f"or more): lower the exposure or {'that light' if one else 'those lights'}' power; pass "
+                f"--allow-saturated to use {'it' if one else 'them'} anyway"
+            )
+        warnings.append(
+            f"{_names(saturated)} {'is' if len(saturated) == 1 else 'are'} saturated; used anyway "
+            "(--allow-saturated): clipped samples are left out of the fit"
+        )
+    return warnings
 
 
 @dataclass
@@ -60,6 +185,26 @@ def _no_progress(stage: str, done: int, total: int) -> None:
 
 def _workers() -> int:
     return max(1, min(4, os.cpu_count() or 1))
+
+
+class _Pool(ThreadPoolExecutor):
+    """A thread pool that an interrupting signal cannot leave running behind the job.
+
+    A signal handler that raises (as the command line's do) could otherwise
+    fire inside ``submit`` while it starts a thread: the thread would run,
+    unknown to the pool, after the job unwound and its temporary folder was
+    removed.  Submissions are :func:`~selvedge.files.uninterrupted`, so
+    threads start whole; leaving the ``with`` block on an exception cancels
+    the queued work and waits for the running tasks.
+    """
+
+    def submit(self, fn, /, *args, **kwargs):
+        with uninterrupted():
+            return super().submit(fn, *args, **kwargs)
+
+    def __exit__(self, exc_type, exc_val, exc_tb):
+        self.shutdown(wait=True, cancel_futures=exc_type is not None)
+        return False
 
 
 def _check_sizes(spec: CaptureSpec, *, max_pixels: int | None) -> tuple[int, int]:
@@ -80,18 +225,30 @@ def _check_sizes(spec: CaptureSpec, *, max_pixels: int | None) -> tuple[int, int
     return first.height, first.width
 
 
-def _load_stack(spec: CaptureSpec, height: int, width: int, *, max_pixels, progress: Progress) -> np.ndarray:
-    """Decode every image into one (K, H, W, C) array of the images' own sample type."""
+def _load_stack(
+    spec: CaptureSpec, height: int, width: int, *, max_pixels, progress: Progress,
+    saturation: float = DEFAULT_SATURATION, mask: np.ndarray | None = None, stats: list[ImageStats] | None = None,
+) -> np.ndarray:
+    """Decode every image into one (K, H, W, C) array of the images' own sample type.
+
+    ``stats``, if given, receives each image's :class:`ImageStats` (measured on
+    the decoding threads).
+    """
     K = len(spec.images)
     stack: np.ndarray | None = None
     channels = None
     done = 0
 
-    def decode(path: Path) -> np.ndarray:
-        return read_image(path, max_pixels=max_pixels)
+    def decode(path: Path) -> tuple[np.ndarray, ImageStats | None]:
+        image = read_image(path, max_pixels=max_pixels)
+        if stats is None or image.shape[:2] != (height, width):
+            return image, None
+        return image, image_stats(path.name, image, saturation=saturation, mask=mask)
 
-    with ThreadPoolExecutor(_workers()) as pool:
-        for k, image in enumerate(pool.map(decode, spec.images)):
+    with _Pool(_workers()) as pool:
+        for k, (image, image_stat) in enumerate(pool.map(decode, spec.images)):
+            if stats is not None and image_stat is not None:
+                stats.append(image_stat)
             if image.shape[:2] != (height, width):
                 raise InputError(f"{spec.images[k].name}: decoded size differs from its header; re-export it")
             if stack is None:
@@ -176,6 +333,10 @@ def _solve_tiles(
     solve = solvers.solve_robust if method == "robust" else solvers.solve_least_squares
 
     def work(r0: int) -> None:
+        with np.errstate(all="ignore"):  # masked-out and unsolvable pixels divide by zero by design
+            _work(r0)
+
+    def _work(r0: int) -> None:
         r1 = min(H, r0 + rows)
         raw = stack[:, r0:r1].reshape(K, (r1 - r0) * W, C)
         select = None
@@ -196,7 +357,12 @@ def _solve_tiles(
         if divisor is not None:
             values /= divisor if C == divisor.shape[0] else divisor.mean(axis=0, keepdims=True)
         valid = None
-        if raw.max() >= clip_code:
+        if stack.dtype.kind == "f":
+            finite = np.isfinite(values)
+            if not finite.all():  # NaN/inf: missing observations (check_images bounds how many)
+                values[~finite] = 0.0
+                valid = finite.all(axis=0)
+        elif raw.max() >= clip_code:
             valid = np.all(planar < clip_code, axis=0)
         solution = solve(values, lights, valid=valid, channel_axis=0)
         for name in out:
@@ -210,7 +376,7 @@ def _solve_tiles(
     done = 0
     # The tiles already keep every core busy: BLAS threads inside them would
     # only compete for the same cores.
-    with threadpool_limits(limits=1, user_api="blas"), ThreadPoolExecutor(_workers()) as pool:
+    with threadpool_limits(limits=1, user_api="blas"), _Pool(_workers()) as pool:
         for _ in pool.map(work, starts):
             done += 1
             progress("solve", done, len(starts))
@@ -260,6 +426,8 @@ class CaptureJob:
     progress: Progress
     color_space: dict[str, Any]
     flatten: int
+    allow_dark: bool = False
+    allow_saturated: bool = False
     illumination: Illumination = field(init=False)
 
     @property
@@ -302,6 +470,8 @@ def run_capture(
     color_space: str | None = None,
     flatten: int | None = None,
     outside_files: bool = False,
+    allow_dark: bool = False,
+    allow_saturated: bool = False,
 ) -> CaptureResult:
     """Run photometric stereo on a capture folder and write the map set to ``output``.
 
@@ -329,6 +499,9 @@ def run_capture(
         over the capture's own ``flatten``.
     outside_files : bool
         Let capture.toml's calibration file lie outside the folder.
+    allow_dark, allow_saturated : bool
+        Use black or saturated images instead of refusing the capture (see
+        :func:`check_images`; NaN and infinite samples are never used).
     """
     progress = progress or _no_progress
     started = time.perf_counter()
@@ -366,18 +539,20 @@ def run_capture(
         spec=spec, lights=lights, assessment=assessment, warnings=warnings, mask=mask, method=method,
         integration_method=integration_method, height=height, width=width, max_pixels=max_pixels,
         progress=progress, color_space=decide_color_space(spec, color_space, warnings), flatten=degree,
+        allow_dark=allow_dark, allow_saturated=allow_saturated,
     )
     job.illumination = _illumination(spec, lights, height, width)
 
     # Maps are encoded on a writer pool as soon as each is ready, overlapping
     # the encoding (single-threaded in OpenCV) with the rest of the work.
-    with atomic_directory(output, overwrite=overwrite) as staging, ThreadPoolExecutor(_workers()) as writer:
+    with atomic_directory(output, overwrite=overwrite) as staging, _Pool(_workers()) as writer:
         pending = []
 
         def save(write: Callable, name: str, data: np.ndarray) -> None:
             pending.append(writer.submit(write, staging / name, data))
 
-        record = _capture_into(staging, save, job)
+        with np.errstate(all="ignore"):  # unsolved pixels are NaN by design; no floating-point warnings
+            record = _capture_into(staging, save, job)
         for future in pending:
             future.result()
         record["elapsed_s"] = round(time.perf_counter() - started, 3)
@@ -393,6 +568,10 @@ def _load_dark(job: CaptureJob, stack: np.ndarray) -> np.ndarray | None:
     if path is None:
         return None
     dark = read_image(path, max_pixels=job.max_pixels)
+    if dark.dtype.kind == "f" and not np.isfinite(dark).all():
+        raise InputError(
+            f"dark frame {path.name} has NaN or infinite samples; re-export it with finite values"
+        )
     channels = stack.shape[3]
     if dark.ndim == 2:
         dark = dark[..., None]
@@ -437,11 +616,17 @@ def _capture_into(staging: Path, save: Callable[[Callable, str, np.ndarray], Non
     height, width = job.height, job.width
     K = len(lights)
     folder = spec.folder
-    stack = _load_stack(spec, height, width, max_pixels=job.max_pixels, progress=job.progress)
-    channels = stack.shape[3]
     saturation = spec.saturation if spec.saturation is not None else DEFAULT_SATURATION
+    per_image: list[ImageStats] = []
+    stack = _load_stack(
+        spec, height, width, max_pixels=job.max_pixels, progress=job.progress, saturation=saturation,
+        mask=mask, stats=per_image,
+    )
+    warnings.extend(check_images(per_image, allow_dark=job.allow_dark, allow_saturated=job.allow_saturated))
+    channels = stack.shape[3]
     solved, normals, height_map, p, q = _solve(job, stack, _load_dark(job, stack))
     bit_depth = int(stack.dtype.itemsize * 8)
+    floating = stack.dtype.kind == "f"  # no full scale: what the fit left out was NaN/inf, reported above
     del stack
 
     region = mask if mask is not None else np.ones((height, width), bool)
@@ -465,7 +650,7 @@ def _capture_into(staging: Path, save: Callable[[Callable, str, np.ndarray], Non
         saturated=solved["saturated"][region],
         image_count=K,
     )
-    if stats["saturated_fraction"] > 0:
+    if stats["saturated_fraction"] > 0 and not floating:
         warnings.append(
             f"{stats['saturated_fraction']:.2%} of the observations are saturated (at or above "
             f"{saturation:.3g} of full scale); they were treated as outliers. Lower the exposure to keep them"

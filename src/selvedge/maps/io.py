@@ -12,6 +12,7 @@ back from any PNG, JPEG or TIFF.
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
 import struct
 import threading
@@ -45,6 +46,9 @@ __all__ = [
 
 # OpenCV logs its own decoder failures to stderr; we report them ourselves, in one line.
 cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
+# So does tifffile, through the logging module (with no handler configured, Python
+# prints such records on stderr): keep them from reaching stderr on their own.
+logging.getLogger("tifffile").addHandler(logging.NullHandler())
 
 #: Refuse images larger than this many pixels unless the caller says otherwise.
 DEFAULT_MAX_PIXELS = 100_000_000
@@ -150,6 +154,20 @@ def _probe_jpeg(data: bytes, tail: bytes, path: Path) -> ImageInfo:
     raise InputError(f"{path}: JPEG has no frame header; re-export the image")
 
 
+def _tiff_problem(exc: BaseException) -> str:
+    """What a tifffile exception says about the file, in words (some carry only an index)."""
+    text = " ".join(str(exc).split())
+    if isinstance(exc, (IndexError, KeyError)) or not text or text.strip("()'\"0123456789 -") == "":
+        return "its structure is damaged"
+    if isinstance(exc, MemoryError):
+        return "it declares more data than fits in memory"
+    return text
+
+
+def _unreadable_tiff(path: Path, exc: BaseException) -> InputError:
+    return InputError(f"{path}: unreadable TIFF ({_tiff_problem(exc)}); re-export the image")
+
+
 def _probe_tiff(path: Path) -> ImageInfo:
     try:
         with tifffile.TiffFile(path) as tif:
@@ -157,7 +175,9 @@ def _probe_tiff(path: Path) -> ImageInfo:
             shape = page.shape
             dtype = np.dtype(page.dtype)
     except Exception as exc:  # tifffile raises several types for damaged files
-        raise InputError(f"{path}: unreadable TIFF ({exc}); re-export the image") from None
+        raise _unreadable_tiff(path, exc) from None
+    if not shape or 0 in shape:
+        raise InputError(f"{path}: unreadable TIFF (its first image has no pixels); re-export the image")
     if len(shape) == 2:
         height, width, channels = shape[0], shape[1], 1
     elif len(shape) == 3 and shape[-1] in (1, 2, 3, 4):
@@ -226,7 +246,7 @@ def read_image(
         try:
             image = tifffile.imread(path)
         except Exception as exc:
-            raise InputError(f"{path}: unreadable TIFF ({exc}); re-export the image") from None
+            raise _unreadable_tiff(path, exc) from None
         if image.ndim == 3 and image.shape[-1] == 1:
             image = image[..., 0]
         if image.ndim == 3 and image.shape[-1] in (2, 4) and not keep_alpha:
@@ -338,4 +358,4 @@ def read_tiff(path: Path) -> np.ndarray:
     except FileNotFoundError:
         raise InputError(f"{path}: file not found") from None
     except Exception as exc:
-        raise InputError(f"{path}: unreadable TIFF ({exc})") from None
+        raise InputError(f"{path}: unreadable TIFF ({_tiff_problem(exc)})") from None
