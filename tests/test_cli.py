@@ -333,3 +333,23 @@ def test_synth_rig_options_are_checked(tmp_path, args, fragment):
 )
 def test_capture_rig_options_are_checked(tmp_path, args, fragment):
     expect_capture_error(tmp_path, small_capture(tmp_path / "cap"), fragment, *args)
+
+
+def test_gc_removes_unreferenced_blobs_and_keeps_the_samples(tmp_path):
+    from selvedge.catalogue.store import open_catalogue
+
+    catalogue = tmp_path / "catalogue"
+    result = run("ingest", small_capture(tmp_path / "cap"), "--catalogue", catalogue, "--pixel-size", "0.1")
+    assert result.returncode == 0, result.stderr
+    store = open_catalogue(catalogue)
+    try:
+        stray, _ = store.blobs.put_bytes(b"left behind by a crash of an older version")
+        kept = {p.name for p in (catalogue / "blobs").rglob("*") if p.is_file()} - {stray}
+    finally:
+        store.close()
+    result = run("gc", "--catalogue", catalogue)
+    assert result.returncode == 0, result.stderr
+    assert "1 unreferenced file(s) removed" in result.stdout
+    left = {p.name for p in (catalogue / "blobs").rglob("*") if p.is_file()}
+    assert left == kept and stray not in left
+    assert_user_error(run("gc", "--catalogue", tmp_path / "nowhere"), "no catalogue folder")

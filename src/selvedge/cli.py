@@ -25,7 +25,7 @@ from typing import Annotated, Optional
 import numpy as np
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
+from rich.progress import BarColumn, Progress, TaskID, TaskProgressColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from selvedge.errors import InputError
@@ -66,7 +66,7 @@ class _RichProgress:
 
     def __init__(self, progress: Progress) -> None:
         self.progress = progress
-        self.tasks: dict[str, int] = {}
+        self.tasks: dict[str, TaskID] = {}
 
     def __call__(self, stage: str, done: int, total: int) -> None:
         if stage not in self.tasks:
@@ -366,7 +366,7 @@ def lights_plan(
     table = Table(title=f"{count} lights at slant {slant:g}°", header_style="bold")
     for column in ("light", "tilt °", "slant °", "x", "y", "z"):
         table.add_column(column, justify="right")
-    for k, (light, t, s) in enumerate(zip(lights, tilts, slants), start=1):
+    for k, (light, t, s) in enumerate(zip(lights, tilts, slants, strict=True), start=1):
         table.add_row(str(k), f"{t:.1f}", f"{s:.1f}", *(f"{v:.6f}" for v in light))
     out.print(table)
     out.print(_assessment_table(assessment, "Figures"))
@@ -635,6 +635,21 @@ def serve(
     run(settings)
 
 
+@app.command()
+def gc(catalogue: CatalogueOption = Path("catalogue"), database_url: DatabaseOption = None) -> None:
+    """Remove stored files no sample references (e.g. left by crashes of older versions)."""
+    from selvedge.catalogue.store import open_catalogue
+
+    if not catalogue.is_dir():
+        fail(f"{catalogue}: no catalogue folder there; give --catalogue DIR")
+    store = open_catalogue(catalogue, url=database_url, create=False)
+    try:
+        removed = store.collect_garbage()
+    finally:
+        store.close()
+    out.print(f"{removed} unreferenced file(s) removed from {catalogue}")
+
+
 @token_app.command("create")
 def token_create(
     name: Annotated[str, typer.Option(help="Who or what uses the token.")] = "default",
@@ -713,6 +728,7 @@ def calibrate(
 
     if color_space is not None and color_space not in ("srgb", "linear", "auto"):
         fail(f"--color-space {color_space!r}: use srgb, linear or auto")
+    source: Path | list[Path]
     if len(chrome) == 1:
         source = chrome[0]
     elif any(p.is_dir() for p in chrome):
@@ -752,7 +768,8 @@ def calibrate(
     for k, name in enumerate(calib.names):
         row = [name, f"{round(float(tilts[k]), 1) % 360:.1f}°", f"{slants[k]:.1f}°", f"{calib.confidence[k]:.2f}"]
         if calib.near is not None:
-            row += [" ".join(f"{round(float(v), 1) + 0.0:.1f}" for v in calib.near.positions[k]), f"{calib.miss_mm[k]:.3f}"]
+            miss = "" if calib.miss_mm is None else f"{calib.miss_mm[k]:.3f}"
+            row += [" ".join(f"{round(float(v), 1) + 0.0:.1f}" for v in calib.near.positions[k]), miss]
         if calib.intensities is not None:
             row.append(" ".join(f"{v:.3f}" for v in calib.intensities[k]))
         table.add_row(*row)

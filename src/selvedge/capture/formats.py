@@ -222,7 +222,7 @@ def _near_lights(positions: list, axes: list, anisotropy: list, source: str) -> 
         return NearLights(
             np.array(positions, dtype=np.float64),
             axes=None if all(a is None for a in axes) else np.array(
-                [a if a is not None else -p for a, p in zip(axes, positions)], dtype=np.float64),
+                [a if a is not None else -p for a, p in zip(axes, positions, strict=True)], dtype=np.float64),
             anisotropy=np.array([0.0 if m is None else m for m in anisotropy]),
         )
     except ValueError as exc:
@@ -249,10 +249,14 @@ def _resolve_lights(lights: list[_ImageLight], calibration: Any, names: list[str
                     "list one image per light in firing order, or give each image its light = N"
                 )
             chosen = list(range(count))
-        for i, k in enumerate(chosen):
-            if k >= count:
-                raise InputError(f"{source}: image {names[i]} names light {k + 1}, the calibration has {count}")
-    directions, positions, axes, mus, intensities = [], [], [], [], []
+        for i, index in enumerate(chosen):
+            if index >= count:
+                raise InputError(f"{source}: image {names[i]} names light {index + 1}, the calibration has {count}")
+    directions: list[np.ndarray] = []
+    positions: list[np.ndarray | None] = []
+    axes: list[np.ndarray | None] = []
+    mus: list[float | None] = []
+    intensities: list[np.ndarray | None] = []
     for i, light in enumerate(lights):
         k = None if chosen is None else chosen[i]
         own = light.direction is not None or light.position is not None
@@ -269,6 +273,7 @@ def _resolve_lights(lights: list[_ImageLight], calibration: Any, names: list[str
             positions.append(None if near is None else near.positions[k])
             directions.append(calibration.directions[k])
             if near is not None:  # the calibration's LED beam, unless the image gives its own
+                assert near.axes is not None and near.anisotropy is not None  # NearLights fills both
                 light = replace(
                     light,
                     axis=light.axis if light.axis is not None else near.axes[k],

@@ -211,7 +211,7 @@ def _check_sizes(spec: CaptureSpec, *, max_pixels: int | None) -> tuple[int, int
     """(height, width) shared by every image, from their headers; refuses mismatches and oversize."""
     infos = [probe_image(path) for path in spec.images]
     first = infos[0]
-    for path, info in zip(spec.images, infos):
+    for path, info in zip(spec.images, infos, strict=True):
         if (info.width, info.height) != (first.width, first.height):
             raise InputError(
                 f"{path.name} is {info.width}x{info.height} but {spec.images[0].name} is "
@@ -317,7 +317,7 @@ def _solve_tiles(
     lut = encoding.decode_lut(stack.dtype, srgb=srgb)
     top = full_scale(stack.dtype)
     clip_code = saturation * top if stack.dtype.kind != "f" else np.inf
-    out = {
+    out: dict[str, np.ndarray] = {
         "normals": np.full((H, W, 3), np.nan, np.float32),
         "albedo": np.zeros((H, W, C), np.float32),
         "residual": np.full((H, W), np.nan, np.float32),
@@ -615,7 +615,6 @@ def _capture_into(staging: Path, save: Callable[[Callable, str, np.ndarray], Non
     spec, lights, mask, warnings = job.spec, job.lights, job.mask, job.warnings
     height, width = job.height, job.width
     K = len(lights)
-    folder = spec.folder
     saturation = spec.saturation if spec.saturation is not None else DEFAULT_SATURATION
     per_image: list[ImageStats] = []
     stack = _load_stack(

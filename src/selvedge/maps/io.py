@@ -259,9 +259,10 @@ def read_image(
             raise InputError(f"{path}: TIFF samples of type {image.dtype} are not supported; use 8/16-bit or float")
         return np.ascontiguousarray(image)
     with _native_stderr_silenced():
-        image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-    if image is None:
+        decoded = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if decoded is None:
         raise InputError(f"{path}: the image data is damaged and cannot be decoded")
+    image = np.asarray(decoded)
     if image.ndim == 3:
         if image.shape[2] == 4:
             image = cv2.cvtColor(image, cv2.COLOR_BGRA2RGBA if keep_alpha else cv2.COLOR_BGRA2RGB)
