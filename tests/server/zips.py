@@ -61,7 +61,7 @@ def patch_entry(archive: Path, index: int, *, set_flags: int = 0, file_size: int
     data = bytearray(archive.read_bytes())
     pos, count = _central_directory(bytes(data))
     offsets = []
-    for k in range(count):
+    for _ in range(count):
         assert data[pos : pos + 4] == b"PK\x01\x02"
         name_len, extra_len, comment_len = struct.unpack("<HHH", data[pos + 28 : pos + 34])
         offsets.append((pos, struct.unpack("<I", data[pos + 42 : pos + 46])[0]))

@@ -135,7 +135,7 @@ def build_derivatives(maps_dir: Path) -> tuple[list[StoredFile], dict[str, Any]]
         StoredFile("capture/report", path=maps_dir / "report.html", extension="html"),
     ]
     # Imported maps come without the capture's quality maps and report.
-    files = [item for item in files if item.path.is_file() or item.role in REQUIRED_MAP_ROLES]
+    files = [item for item in files if (item.path is not None and item.path.is_file()) or item.role in REQUIRED_MAP_ROLES]
     h, w = normal16.shape[:2]
     for item in files:
         if item.extension in ("png", "tif"):

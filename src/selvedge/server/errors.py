@@ -14,10 +14,11 @@ http=HTTP_PROTOCOL)``.
 
 from __future__ import annotations
 
+import asyncio
 import json
 import logging
-from collections.abc import Mapping
-from typing import Any
+from collections.abc import Awaitable, Callable, Collection, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, cast
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -25,6 +26,10 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from selvedge.errors import InputError
+
+if TYPE_CHECKING:
+    from starlette.responses import Response
+    from uvicorn.server import ServerState
 
 logger = logging.getLogger("selvedge.server")
 
@@ -86,7 +91,7 @@ def _sentence(text: str) -> str:
     return text if text.endswith((".", "?", "!")) else text + "."
 
 
-def allowed_methods(request: Request, *, skip=()) -> list[str]:
+def allowed_methods(request: Request, *, skip: Collection[object] = ()) -> list[str]:
     """Every method some route takes at this path (Starlette's 405 names only the first route's)."""
     from starlette.routing import Match
 
@@ -126,7 +131,7 @@ async def http_exception_handler(request: Request, exc: StarletteHTTPException) 
     return error_response(status, code, _default_message(request, status, exc.detail), headers=headers)
 
 
-def _location(loc: tuple | list) -> str:
+def _location(loc: Sequence[object]) -> str:
     parts = [str(p) for p in loc]
     if parts and parts[0] in ("query", "path", "header", "cookie"):
         return f"{parts[0]} parameter {'.'.join(parts[1:])}"
@@ -136,10 +141,10 @@ def _location(loc: tuple | list) -> str:
 
 
 async def validation_exception_handler(request: Request, exc: RequestValidationError) -> JSONResponse:
-    errors = []
+    errors: list[dict[str, Any]] = []
     for error in exc.errors():
-        item = {"loc": [str(p) if not isinstance(p, int) else p for p in error.get("loc", ())],
-                "message": str(error.get("msg", "")), "type": str(error.get("type", ""))}
+        item: dict[str, Any] = {"loc": [str(p) if not isinstance(p, int) else p for p in error.get("loc", ())],
+                                "message": str(error.get("msg", "")), "type": str(error.get("type", ""))}
         if "input" in error and isinstance(error["input"], (str, int, float, bool)) and error["input"] is not None:
             item["input"] = error["input"] if not isinstance(error["input"], str) else error["input"][:200]
         errors.append(item)
@@ -166,10 +171,15 @@ async def unexpected_error_handler(request: Request, exc: Exception) -> JSONResp
     return error_response(500, "internal_error", "The server failed on this request; it has been logged, try again later.")
 
 
+#: What Starlette's stubs accept as a handler: one taking any ``Exception``.  Starlette calls a handler only
+#: for the class it is registered under, so each narrower handler below is cast to this on registration.
+_Handler = Callable[[Request, Exception], "Response | Awaitable[Response]"]
+
+
 def install(app: FastAPI) -> None:
-    app.add_exception_handler(StarletteHTTPException, http_exception_handler)
-    app.add_exception_handler(RequestValidationError, validation_exception_handler)
-    app.add_exception_handler(InputError, input_error_handler)
+    app.add_exception_handler(StarletteHTTPException, cast(_Handler, http_exception_handler))
+    app.add_exception_handler(RequestValidationError, cast(_Handler, validation_exception_handler))
+    app.add_exception_handler(InputError, cast(_Handler, input_error_handler))
     app.add_exception_handler(Exception, unexpected_error_handler)
 
 
@@ -182,7 +192,7 @@ MALFORMED_REQUEST_MESSAGE = (
 )
 
 
-def malformed_request_response(default_headers: list[tuple[bytes, bytes]] = ()) -> bytes:
+def malformed_request_response(default_headers: Iterable[tuple[bytes, bytes]] = ()) -> bytes:
     """The raw HTTP/1.1 400 (error envelope, connection closed) for a request that could not be parsed."""
     body = json.dumps(error_body(400, "bad_request", MALFORMED_REQUEST_MESSAGE)).encode()
     lines = [b"HTTP/1.1 400 Bad Request\r\n"]
@@ -195,6 +205,10 @@ def malformed_request_response(default_headers: list[tuple[bytes, bytes]] = ()) 
 class _EnvelopeBadRequest:
     """Mixin for uvicorn's HTTP protocols: their own 400 (sent before any app runs) in the error envelope."""
 
+    # Set by the uvicorn protocol this is mixed into (declared here, with the types uvicorn gives them).
+    transport: asyncio.Transport
+    server_state: ServerState
+
     def send_400_response(self, msg: str) -> None:
         self.transport.write(malformed_request_response(self.server_state.default_headers))
         self.transport.close()
@@ -203,21 +217,22 @@ class _EnvelopeBadRequest:
 try:
     from uvicorn.protocols.http.h11_impl import H11Protocol as _H11Protocol
 except ImportError:  # pragma: no cover - uvicorn is a dependency
-    _H11Protocol = None
-try:
-    from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol as _HttpToolsProtocol
-except ImportError:  # pragma: no cover - httptools is optional
-    _HttpToolsProtocol = None
-
-if _H11Protocol is not None:
+    pass
+else:
     class EnvelopeH11Protocol(_EnvelopeBadRequest, _H11Protocol):
         """uvicorn's h11 protocol, its 400 for unparsable requests in the error envelope."""
 
-if _HttpToolsProtocol is not None:
+try:
+    from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol as _HttpToolsProtocol
+except ImportError:  # pragma: no cover - httptools is optional
+    _HAVE_HTTPTOOLS = False
+else:
+    _HAVE_HTTPTOOLS = True
+
     class EnvelopeHttpToolsProtocol(_EnvelopeBadRequest, _HttpToolsProtocol):
         """uvicorn's httptools protocol, its 400 for unparsable requests in the error envelope."""
 
 #: For ``uvicorn.run(http=...)``: as uvicorn's "auto" (httptools when installed, else h11), with the envelope.
 #: An import string, so it also reaches worker processes.
-HTTP_PROTOCOL = (f"{__name__}:EnvelopeHttpToolsProtocol" if _HttpToolsProtocol is not None
+HTTP_PROTOCOL = (f"{__name__}:EnvelopeHttpToolsProtocol" if _HAVE_HTTPTOOLS
                  else f"{__name__}:EnvelopeH11Protocol")

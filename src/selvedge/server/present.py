@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from urllib.parse import urlencode
 
 from fastapi import Request
@@ -110,9 +110,9 @@ def similar_sample(request: Request, card: SampleCard, score: float) -> schemas.
 
 
 def facets(
-    raw: dict[str, list[tuple[str, int]]],
-    selected: dict[str, Sequence[str]],
-    ranges: dict[str, float],
+    raw: Mapping[str, Sequence[tuple[str, int]]],
+    selected: Mapping[str, Sequence[str]],
+    ranges: Mapping[str, float],
     buckets: Sequence[tuple[float, float, str]],
 ) -> dict[str, schemas.Facet]:
     """The search's facet counts with what is selected marked (weight buckets with their bounds)."""
@@ -126,6 +126,7 @@ def facets(
                 low, high = bounds.get(value, (None, None))
                 picked = (
                     low is not None
+                    and high is not None  # both are None or neither (an unknown bucket)
                     and ("weight_min" in ranges or "weight_max" in ranges)
                     and ranges.get("weight_min", -math.inf) <= low
                     and high <= ranges.get("weight_max", math.inf)

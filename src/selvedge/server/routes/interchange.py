@@ -144,7 +144,8 @@ async def import_sample(
     try:
         upload = await receive_upload(request, staging / "upload.bin", file_fields=("file",),
                                       text_fields=("metadata", "name"), max_file_bytes=limits.max_bytes)
-        metadata = _parse_metadata(upload.fields.get("metadata"))
+        metadata = _parse_metadata(upload)
+        assert upload.path is not None  # receive_upload refuses a form without the file
         result = await run_in_threadpool(_import, catalogue, upload.path, limits,
                                          name=upload.fields.get("name") or None, metadata=metadata)
     finally:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import shutil
@@ -23,7 +22,7 @@ from selvedge.errors import InputError
 from selvedge.server import present, schemas
 from selvedge.server.deps import CatalogueDep, SessionDep, SettingsDep, TokenDep
 from selvedge.server.errors import ApiError
-from selvedge.server.multipart import receive_upload
+from selvedge.server.multipart import Upload, check_json_field, receive_upload
 from selvedge.server.openapi import error_responses, upload_body
 
 router = APIRouter(prefix="/api/samples", tags=["samples"])
@@ -182,14 +181,17 @@ _UPLOAD_BODY = upload_body(
 )
 
 
-def _parse_metadata(raw: str | None) -> dict[str, Any]:
+def _parse_metadata(upload: Upload) -> dict[str, Any]:
+    """The upload's ``metadata`` field as a dict ({} when absent or blank).
+
+    The value :func:`receive_upload` already parsed and checked is used; were the field not checked there,
+    it is parsed here the same way (400 ``invalid_value`` saying what to fix, never ``json.loads`` on
+    hostile text).
+    """
+    raw = upload.fields.get("metadata")
     if raw is None or not raw.strip():
         return {}
-    try:
-        value = json.loads(raw)
-    except ValueError as exc:
-        raise ApiError(400, "invalid_value", f"metadata is not valid JSON ({exc.msg} at character {exc.pos}); "
-                                             "send a JSON object.") from None
+    value = upload.json["metadata"] if "metadata" in upload.json else check_json_field("metadata", raw)
     if not isinstance(value, dict):
         raise ApiError(400, "invalid_value", "metadata must be a JSON object of field: value pairs.")
     return value
@@ -236,7 +238,7 @@ async def create_sample(
             request, staging / "upload.zip", file_fields=("file",), text_fields=("metadata", "name"),
             max_file_bytes=limits.max_bytes,
         )
-        metadata = _parse_metadata(upload.fields.get("metadata"))
+        metadata = _parse_metadata(upload)
         name = upload.fields.get("name") or None
         try:  # check the metadata before the capture runs
             normalise_metadata({**metadata, **({"name": name} if name else {})})
@@ -246,6 +248,7 @@ async def create_sample(
         if upload.filename:
             base = upload.filename.replace("\\", "/").rsplit("/", 1)[-1]
             stem = base[:-4] if base.lower().endswith(".zip") else base
+        assert upload.path is not None  # receive_upload refuses a form without the file
         try:
             folder = await run_in_threadpool(
                 extract_capture_zip, upload.path, staging / "capture", limits=limits, folder_name=stem
