@@ -35,20 +35,11 @@ from rpca import solve_rpca  # noqa: E402
 
 from selvedge.capture.formats import read_capture_folder  # noqa: E402
 from selvedge.capture.lights import direction_from_tilt_slant, validate_lights  # noqa: E402
+from selvedge.capture.planning import spread_subset  # noqa: E402
 from selvedge.capture.solvers import solve_least_squares, solve_robust  # noqa: E402
 from selvedge.maps.io import read_image  # noqa: E402
 
 BUNNY = REPO.parent / "shared" / "data" / "bunny-specular"
-
-
-def farthest_lights(lights: np.ndarray, count: int) -> np.ndarray:
-    chosen = [int(np.argmax(lights[:, 2]))]
-    nearest = np.full(len(lights), np.inf)
-    for _ in range(count - 1):
-        nearest = np.minimum(nearest, np.arccos(np.clip(lights @ lights[chosen[-1]], -1.0, 1.0)))
-        nearest[chosen] = -1.0
-        chosen.append(int(np.argmax(nearest)))
-    return np.array(chosen)
 
 
 def angular_error(a: np.ndarray, b: np.ndarray) -> float:
@@ -57,21 +48,26 @@ def angular_error(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0))).mean())
 
 
-#: Mean errors of the new robust solver and of RPCA (grey) per light count, for the targets.
-FIGURES: dict[int, tuple[float, float]] = {}
-
-
-def bunny_rows() -> list[str]:
+def load_bunny() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The bunny's lights (K, 3), observations over its mask (K, N, 3) in [0, 1], and true normals (N, 3)."""
     spec = read_capture_folder(BUNNY)
     lights = validate_lights(spec.directions)
     mask = read_image(BUNNY / "mask.png") > 0
     if mask.ndim == 3:
         mask = mask.any(axis=2)
     observations = np.stack([read_image(p) for p in spec.images])[:, mask].astype(np.float32) / 255.0
-    truth = np.load(BUNNY / "normals.npy")[mask]
+    return lights, observations, np.load(BUNNY / "normals.npy")[mask]
+
+
+#: Mean errors of the new robust solver and of RPCA (grey) per light count, for the targets.
+FIGURES: dict[int, tuple[float, float]] = {}
+
+
+def bunny_rows() -> list[str]:
+    lights, observations, truth = load_bunny()
     rows = []
     for count in (6, 12, 50):
-        pick = farthest_lights(lights, count)
+        pick = spread_subset(lights, count)
         images, subset = observations[pick], lights[pick]
         valid = (images < 0.995).all(axis=2)
         ls = angular_error(solve_least_squares(images, subset).normals, truth)
@@ -91,13 +87,7 @@ def bunny_rows() -> list[str]:
 
 def subset_rule_rows() -> list[str]:
     """The same solvers on other ways of picking the lights: evenly in file order."""
-    spec = read_capture_folder(BUNNY)
-    lights = validate_lights(spec.directions)
-    mask = read_image(BUNNY / "mask.png") > 0
-    if mask.ndim == 3:
-        mask = mask.any(axis=2)
-    observations = np.stack([read_image(p) for p in spec.images])[:, mask].astype(np.float32) / 255.0
-    truth = np.load(BUNNY / "normals.npy")[mask]
+    lights, observations, truth = load_bunny()
     rows = []
     for count in (6, 8, 12, 16):
         pick = np.round(np.linspace(0, len(lights) - 1, count)).astype(int)

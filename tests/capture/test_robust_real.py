@@ -15,19 +15,9 @@ import pytest
 
 from selvedge.capture.formats import read_capture_folder
 from selvedge.capture.lights import validate_lights
+from selvedge.capture.planning import spread_subset
 from selvedge.capture.solvers import solve_least_squares, solve_robust
 from selvedge.maps.io import read_image
-
-
-def farthest_lights(lights: np.ndarray, count: int) -> np.ndarray:
-    """Indices of ``count`` lights by farthest-point sampling from the one closest to +z."""
-    chosen = [int(np.argmax(lights[:, 2]))]
-    nearest = np.full(len(lights), np.inf)
-    for _ in range(count - 1):
-        nearest = np.minimum(nearest, np.arccos(np.clip(lights @ lights[chosen[-1]], -1.0, 1.0)))
-        nearest[chosen] = -1.0
-        chosen.append(int(np.argmax(nearest)))
-    return np.array(chosen)
 
 
 def angular_error_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -52,7 +42,7 @@ def bunny(shared_data):
 
 def errors(bunny, count: int) -> tuple[float, float, np.ndarray]:
     observations, lights, truth = bunny
-    pick = farthest_lights(lights, count)
+    pick = spread_subset(lights, count)
     images, subset = observations[pick], lights[pick]
     valid = (images < 0.995).all(axis=2)  # what the pipeline passes: no clipped channel
     plain = solve_least_squares(images, subset)
@@ -66,8 +56,8 @@ def errors(bunny, count: int) -> tuple[float, float, np.ndarray]:
 
 def test_light_subsets_are_deterministic_and_spread(bunny):
     _, lights, _ = bunny
-    assert sorted(farthest_lights(lights, 6).tolist()) == [11, 29, 33, 39, 43, 48]
-    pick = farthest_lights(lights, 12)
+    assert sorted(spread_subset(lights, 6).tolist()) == [11, 29, 33, 39, 43, 48]
+    pick = spread_subset(lights, 12)
     assert len(set(pick.tolist())) == 12
     angles = np.degrees(np.arccos(np.clip(lights[pick] @ lights[pick].T, -1, 1)))
     assert (angles + 180 * np.eye(12)).min() > 20  # no two lights of the 12 within 20°

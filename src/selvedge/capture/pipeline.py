@@ -104,6 +104,22 @@ def _names(stats: list[ImageStats], limit: int = 3) -> str:
     return f"{', '.join(names[:limit])} and {len(names) - limit} more"
 
 
+def _refuse_unless(
+    allowed: bool, bad: list[ImageStats], every: int, *, word: str, option: str, measure: str,
+    fix_all: str, fix_some, note: str = "",
+) -> list[str]:
+    """Refuse ``bad`` images (InputError naming them, and how to fix it) unless ``allowed``; else a warning."""
+    one = len(bad) == 1
+    if allowed:
+        return [f"{_names(bad)} {'is' if one else 'are'} {word}; used anyway ({option}){note}"]
+    if len(bad) == every:
+        raise InputError(f"every image is {word} ({measure}): {fix_all.rstrip(';')}; pass {option} to use them anyway")
+    raise InputError(
+        f"{_names(bad)} {'is' if one else 'are'} {word} ({measure}): {fix_some(one)} pass {option} to use "
+        f"{'it' if one else 'them'} anyway"
+    )
+
+
 def check_images(
     stats: list[ImageStats], *, allow_dark: bool = False, allow_saturated: bool = False
 ) -> list[str]:
@@ -130,42 +146,25 @@ def check_images(
             f"{total:,} NaN or infinite sample(s) in {_names(nonfinite)}; they were left out of the fit "
             "as missing observations"
         )
-    every = len(stats)
     dark = [s for s in stats if s.bright < BLACK_LEVEL]
     if dark:
         level = max(s.bright for s in dark)
-        if not allow_dark:
-            if len(dark) == every:
-                raise InputError(
-                    f"every image is black (the brightest pixels reach {level:.1%} of full scale): the lights "
-                    "did not fire, the lens is capped or the exposure is far too short; pass --allow-dark to "
-                    "use them anyway"
-                )
-            one = len(dark) == 1
-            raise InputError(
-                f"{_names(dark)} {'is' if one else 'are'} black (the brightest pixels reach {level:.1%} of full "
-                f"scale): {'its light' if one else 'their lights'} did not fire or the exposure is far too short; "
-                f"reshoot {'it' if one else 'them'}, or pass --allow-dark to use {'it' if one else 'them'} anyway"
-            )
-        warnings.append(f"{_names(dark)} {'is' if len(dark) == 1 else 'are'} black; used anyway (--allow-dark)")
+        warnings += _refuse_unless(
+            allow_dark, dark, len(stats), word="black", option="--allow-dark",
+            measure=f"the brightest pixels reach {level:.1%} of full scale",
+            fix_all="the lights did not fire, the lens is capped or the exposure is far too short",
+            fix_some=lambda one: f"{'its light' if one else 'their lights'} did not fire or the exposure is far too "
+            f"short; reshoot {'it' if one else 'them'}, or",
+        )
     saturated = [s for s in stats if s.clipped >= SATURATED_PIXELS and s not in dark]
     if saturated:
         share = min(s.clipped for s in saturated)
-        if not allow_saturated:
-            if len(saturated) == every:
-                raise InputError(
-                    f"every image is saturated (at least {share:.0%} of each one's pixels at full scale): "
-                    "lower the exposure or the lights' power; pass --allow-saturated to use them anyway"
-                )
-            one = len(saturated) == 1
-            raise InputError(
-                f"{_names(saturated)} {'is' if one else 'are'} saturated ({share:.0%} of the pixels at full scale "
-                f"or more): lower the exposure or {'that light' if one else 'those lights'}' power; pass "
-                f"--allow-saturated to use {'it' if one else 'them'} anyway"
-            )
-        warnings.append(
-            f"{_names(saturated)} {'is' if len(saturated) == 1 else 'are'} saturated; used anyway "
-            "(--allow-saturated): clipped samples are left out of the fit"
+        warnings += _refuse_unless(
+            allow_saturated, saturated, len(stats), word="saturated", option="--allow-saturated",
+            measure=f"at least {share:.0%} of the pixels at full scale",
+            fix_all="lower the exposure or the lights' power;",
+            fix_some=lambda one: f"lower the exposure or {'that light' + chr(39) + 's' if one else 'those lights' + chr(39)} power;",
+            note=": clipped samples are left out of the fit",
         )
     return warnings
 

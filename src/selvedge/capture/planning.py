@@ -164,6 +164,40 @@ def plan_lights(count: int, *, slant: float, tilt_offset: float = 0.0) -> np.nda
     return direction_from_tilt_slant(tilts, np.full(count, slant))
 
 
+def spread_subset(lights: np.ndarray, count: int) -> np.ndarray:
+    """Indices of ``count`` lights of a layout spread as evenly as they allow.
+
+    Farthest-point sampling on the sphere of directions: start from the light
+    closest to the camera axis (the first on a tie), then repeatedly add the
+    light farthest in angle from those chosen.  For testing a capture with
+    fewer lights than were photographed, or planning which to keep.
+
+    Parameters
+    ----------
+    lights : ndarray, shape (K, 3)
+        Unit vectors toward the lights.
+    count : int
+        How many to pick, 1 to K.
+
+    Returns
+    -------
+    indices : ndarray of int, shape (count,)
+        In the order they were picked.
+    """
+    L = np.asarray(lights, dtype=np.float64)
+    if L.ndim != 2 or L.shape[1] != 3:
+        raise ValueError(f"lights must have shape (K, 3), got {L.shape}")
+    if not 1 <= count <= len(L):
+        raise ValueError(f"cannot pick {count} of {len(L)} lights; give 1 to {len(L)}")
+    chosen = [int(np.argmax(L[:, 2]))]
+    nearest = np.full(len(L), np.inf)
+    for _ in range(count - 1):
+        nearest = np.minimum(nearest, np.arccos(np.clip(L @ L[chosen[-1]], -1.0, 1.0)))
+        nearest[chosen] = -1.0
+        chosen.append(int(np.argmax(nearest)))
+    return np.array(chosen)
+
+
 def _tilt_gaps(tilts: np.ndarray, slants: np.ndarray) -> tuple[float, int, int]:
     """Largest circular gap between neighbouring tilts, and the lights bounding it."""
     usable = np.flatnonzero(slants >= OVERHEAD_SLANT_DEG)
