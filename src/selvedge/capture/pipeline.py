@@ -163,7 +163,7 @@ def check_images(
             allow_saturated, saturated, len(stats), word="saturated", option="--allow-saturated",
             measure=f"at least {share:.0%} of the pixels at full scale",
             fix_all="lower the exposure or the lights' power;",
-            fix_some=lambda one: f"lower the exposure or {'that light' + chr(39) + 's' if one else 'those lights' + chr(39)} power;",
+            fix_some=lambda one: "lower the exposure or " + ("that light's" if one else "those lights'") + " power;",
             note=": clipped samples are left out of the fit",
         )
     return warnings
