@@ -677,6 +677,74 @@ def token_create(
     out.print(token)
 
 
+def _token_time(moment) -> str | None:
+    from selvedge.catalogue.tokens import as_utc
+
+    return None if moment is None else as_utc(moment).replace(microsecond=0).isoformat().replace("+00:00", "Z")
+
+
+@token_app.command("list")
+def token_list(
+    json_output: Annotated[bool, typer.Option("--json", help="Print the tokens as JSON.")] = False,
+    catalogue: CatalogueOption = Path("catalogue"),
+    database_url: DatabaseOption = None,
+) -> None:
+    """List every token: id, name, times and state (never the token: only its digest is stored)."""
+    from selvedge.catalogue.store import open_catalogue
+    from rich.text import Text
+
+    from selvedge.catalogue.tokens import list_tokens, revoked_at, token_state
+
+    store = open_catalogue(catalogue, url=database_url, create=False)
+    try:
+        with store.session() as session:
+            rows = [{"id": row.id, "name": row.name, "created_at": _token_time(row.created_at),
+                     "expires_at": _token_time(row.expires_at), "last_used_at": _token_time(row.last_used_at),
+                     "revoked_at": _token_time(revoked_at(row)), "state": token_state(row)}
+                    for row in list_tokens(session)]
+    finally:
+        store.close()
+    if json_output:
+        out.print_json(json.dumps(rows))
+        return
+    if not rows:
+        out.print(f"no tokens in {catalogue}; create one with 'selvedge token create --name NAME'", markup=False)
+        return
+    table = Table(title=Text(f"{len(rows)} token(s) in {catalogue}"), header_style="bold")
+    for column in ("id", "name", "created", "expires", "last used", "revoked", "state"):
+        table.add_column(column, justify="right" if column == "id" else "left", no_wrap=column != "name")
+    for row in rows:
+        revoked = "no" if row["state"] != "revoked" else (row["revoked_at"] or "yes")
+        cells = (row["id"], row["name"], row["created_at"] or "", row["expires_at"] or "never",
+                 row["last_used_at"] or "never", revoked, row["state"])
+        table.add_row(*(Text(str(cell)) for cell in cells))  # Text: a name is never read as markup
+    # One row per token, even in a log or a narrow pipe.
+    Console(soft_wrap=True, highlight=False, width=max(out.width, 120)).print(table)
+
+
+@token_app.command("revoke")
+def token_revoke(
+    ref: Annotated[str, typer.Argument(metavar="ID_OR_NAME", help="The token's id or name (see 'selvedge token list').")],
+    catalogue: CatalogueOption = Path("catalogue"),
+    database_url: DatabaseOption = None,
+) -> None:
+    """Revoke a token: the API refuses it from then on (401 invalid_token)."""
+    from selvedge.catalogue.store import open_catalogue
+    from selvedge.catalogue.tokens import revoke_token
+
+    store = open_catalogue(catalogue, url=database_url, create=False)
+    try:
+        with store.session() as session:
+            done = revoke_token(session, ref)
+    finally:
+        store.close()
+    when = f" on {_token_time(done.revoked_at)}" if done.revoked_at is not None else ""
+    if done.already:
+        out.print(f"token {done.id} ({done.name}) was already revoked{when}; nothing changed", markup=False)
+    else:
+        out.print(f"revoked token {done.id} ({done.name}); the API refuses it from now on", markup=False)
+
+
 def _parse_sphere(text: str) -> tuple[float, float, float]:
     parts = [p.strip() for p in text.split(",")]
     try:
