@@ -6,12 +6,25 @@ only what filters, facets and sort orders need (codes per facet, numbers,
 sort ranks, the primary colour, surface descriptors); pages of full rows are
 still read from the database.  It is rebuilt when the catalogue changes,
 which one cheap query detects (the write generation every write bumps).
+
+Each process keeps its own index (one :class:`IndexCache` per database URL),
+so the processes of ``selvedge serve --workers N`` each notice another's
+writes through that generation.  :meth:`IndexCache.get` rebuilds in the
+caller's thread (the command line, the server's start-up);
+:meth:`IndexCache.rebuild` is what the server runs in a worker thread, from a
+snapshot of its own, swapping the finished index in with one assignment so a
+reader holds either the whole old index or the whole new one
+(:mod:`selvedge.server.deps` says what a reader of the API sees).
 """
 
 from __future__ import annotations
 
 import gc
+import os
 import threading
+import time
+from collections.abc import Callable
+from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
 from typing import Final, cast
 
@@ -26,6 +39,11 @@ SINGLE = {"construction": Sample.construction, "structure": Sample.structure, "c
           "supplier": Sample.supplier, "source": Sample.source}
 #: Full-text results remembered per catalogue generation (typing a query repeats its prefixes).
 TEXT_CACHE_SIZE = 256
+#: Tests only: a background rebuild (:meth:`IndexCache.rebuild`) that has built its index waits, before
+#: swapping it in, until this file exists — so a test can hold a rebuild open for as long as it needs.
+#: Read once, here; unset (always, outside tests) it costs nothing.
+TEST_GATE_ENV = "SELVEDGE_TEST_INDEX_GATE"
+_TEST_GATE: Final = os.environ.get(TEST_GATE_ENV) or None
 #: Multi-valued facets: (table, value column).
 MULTI: dict[str, tuple[type[SampleFibre] | type[SampleTag], InstrumentedAttribute[str]]] = {
     "fibre": (SampleFibre, SampleFibre.fibre), "tag": (SampleTag, SampleTag.tag)
@@ -103,6 +121,11 @@ class CatalogueIndex:
     def size(self) -> int:
         return len(self.ids)
 
+    @property
+    def generation(self) -> int:
+        """The catalogue's write generation this index was built at (or after: see :func:`change_key`)."""
+        return int(self.key[1] or 0)
+
     def codes_for(self, facet: str, values: tuple[str, ...]) -> np.ndarray:
         entry = self.single[facet] if facet in self.single else self.multi[facet]
         return np.array([entry.lookup[v] for v in values if v in entry.lookup], dtype=np.int64)
@@ -151,7 +174,12 @@ def _encode(values: list[str | None]) -> Codes:
 
 
 def change_key(session: Session) -> tuple:
-    """What identifies the catalogue's state: its URL and write generation (one indexed read)."""
+    """What identifies the catalogue's state: its URL and write generation (one indexed read).
+
+    Read it before the rows an index is built from: where each statement sees the latest commit
+    (PostgreSQL's read committed) the rows are then at least as new as the key, never older — at worst
+    a later request sees a newer generation and rebuilds once more; no write goes unseen.
+    """
     generation = session.scalar(select(CatalogueState.generation).where(CatalogueState.id == 1))
     return (session.get_bind().engine.url.render_as_string(hide_password=True), generation)
 
@@ -230,25 +258,59 @@ def build_index(session: Session, key: tuple) -> CatalogueIndex:
 
 
 class IndexCache:
-    """The current index, rebuilt on demand when the catalogue has changed."""
+    """The current index of one catalogue in this process, and how it is rebuilt.
+
+    One build at a time (a lock): a caller that finds a build running waits for it and then uses its
+    result if that is new enough.  A finished index replaces the old one in one assignment; readers
+    holding the old one keep it (it is never changed, only dropped).
+    """
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
         self._index: CatalogueIndex | None = None
 
+    @property
+    def index(self) -> CatalogueIndex | None:
+        """The current index (None before the first build), without checking that it is up to date."""
+        return self._index
+
     def get(self, session: Session) -> CatalogueIndex:
+        """The index at ``session``'s generation, built in this thread if the current one is not."""
         key = change_key(session)
         index = self._index
         if index is not None and index.key == key:
             return index
         with self._lock:
             if self._index is None or self._index.key != key:
-                self._index = build_index(session, key)
-                # The index is long-lived and acyclic: keep the collector from rescanning it
-                # (a full collection over it stalls every request in flight for ~0.1 s).
-                gc.collect()
-                gc.freeze()
+                self._swap(build_index(session, key))
+            assert self._index is not None
             return self._index
+
+    def rebuild(self, open_session: Callable[[], AbstractContextManager[Session]]) -> CatalogueIndex:
+        """Build the index from a fresh snapshot and swap it in (unless the current one is as new).
+
+        Blocking (a tenth to a second of CPU on a big catalogue): the server calls it in a worker thread.
+        On an error nothing is swapped and the error propagates.
+        """
+        with self._lock:
+            with open_session() as session:
+                key = change_key(session)
+                current = self._index
+                if current is not None and current.key[0] == key[0] and current.generation >= int(key[1] or 0):
+                    return current
+                built = build_index(session, key)
+            if _TEST_GATE is not None:
+                while not os.path.exists(_TEST_GATE):
+                    time.sleep(0.02)
+            self._swap(built)
+            return built
+
+    def _swap(self, index: CatalogueIndex) -> None:
+        self._index = index
+        # The index is long-lived and acyclic: keep the collector from rescanning it
+        # (a full collection over it stalls every request in flight for ~0.1 s).
+        gc.collect()
+        gc.freeze()
 
 
 #: One cache per process (keyed by database URL, so several catalogues don't mix).
@@ -256,8 +318,12 @@ _caches: dict[str, IndexCache] = {}
 _caches_lock = threading.Lock()
 
 
-def current_index(session: Session) -> CatalogueIndex:
-    url = session.get_bind().engine.url.render_as_string(hide_password=True)
+def index_cache(url: str) -> IndexCache:
+    """This process's cache for the catalogue at ``url`` (as :func:`change_key` renders it)."""
     with _caches_lock:
-        cache = _caches.setdefault(url, IndexCache())
-    return cache.get(session)
+        return _caches.setdefault(url, IndexCache())
+
+
+def current_index(session: Session) -> CatalogueIndex:
+    """The index at ``session``'s generation, rebuilt in this thread if needed (the command line's way)."""
+    return index_cache(session.get_bind().engine.url.render_as_string(hide_password=True)).get(session)

@@ -60,6 +60,16 @@ class SearchResult:
     facets: dict[str, list[tuple[str, int]]]
     distances: dict[str, float]
     query: SearchQuery
+    sort: str = "-created"  # the order applied (see applied_sort)
+
+
+def applied_sort(query: SearchQuery) -> str:
+    """The order a search applies: ``query.sort``, else colour with a colour, relevance with words, else
+    newest first; relevance without words is colour with a colour, else newest first."""
+    sort = query.sort or ("colour" if query.colour_lab is not None else "relevance" if query.q else "-created")
+    if sort == "relevance" and not query.q:
+        sort = "colour" if query.colour_lab is not None else "-created"
+    return sort
 
 
 def _one(name: str, values: list[str]) -> str:
@@ -222,10 +232,8 @@ def _weight_counts(index: CatalogueIndex, mask: np.ndarray) -> list[tuple[str, i
 
 
 def _order(index: CatalogueIndex, query: SearchQuery, mask: np.ndarray, ranks: dict[str, float] | None) -> np.ndarray:
-    """Positions of the matching samples in the query's sort order."""
-    sort = query.sort or ("colour" if query.colour_lab else "relevance" if query.q else "-created")
-    if sort == "relevance" and query.colour_lab is not None and not query.q:
-        sort = "colour"
+    """Positions of the matching samples in the query's sort order (:func:`applied_sort`)."""
+    sort = applied_sort(query)
     if sort == "colour":
         chosen = np.flatnonzero(mask & np.isfinite(index.lab[:, 0]))
         distance = np.sum((index.lab[chosen] - np.asarray(query.colour_lab)) ** 2, axis=1)
@@ -247,9 +255,13 @@ def _order(index: CatalogueIndex, query: SearchQuery, mask: np.ndarray, ranks: d
     return order if sort == "created" else order[::-1]
 
 
-def search(session: Session, query: SearchQuery) -> SearchResult:
-    """Run a search: one page of samples, the total, facet counts and colour distances."""
-    index = current_index(session)
+def search(session: Session, query: SearchQuery, *, index: CatalogueIndex | None = None) -> SearchResult:
+    """Run a search: one page of samples, the total, facet counts and colour distances.
+
+    Over ``index`` when given (the server passes the one it keeps current off its event loop), else over
+    :func:`current_index`, rebuilt here if the catalogue has changed.
+    """
+    index = index if index is not None else current_index(session)
     ranks = _text_ranks(session, index, query)
     masks = _masks(index, query, ranks)
     matching = _combine(index, masks)
@@ -276,7 +288,7 @@ def search(session: Session, query: SearchQuery) -> SearchResult:
             facets[name] = index.counts(name, _combine(index, masks, skip=name))
         facets["weight"] = _weight_counts(index, _combine(index, masks, skip="weight"))
     return SearchResult(items=items, total=int(np.count_nonzero(matching)), facets=facets, distances=distances,
-                        query=query)
+                        query=query, sort=applied_sort(query))
 
 
 #: Colour similarity scores the nearest this many samples (by main colour) with the full palette distance.
@@ -284,20 +296,20 @@ COLOUR_CANDIDATES = 200
 
 
 def similar(
-    session: Session, *, sample_id: str, by: str = "surface", limit: int = 12
+    session: Session, *, sample_id: str, by: str = "surface", limit: int = 12, index: CatalogueIndex | None = None
 ) -> list[tuple[SampleCard, float]] | None:
     """Samples most alike ``sample_id`` by relief (``surface``) or colour (``color``), best first.
 
     Scores: cosine similarity of surface descriptors (1 = identical relief);
     for colour, the palette distance of :func:`descriptors.colour_distance`
     (CIEDE2000, 0 = same), computed for the :data:`COLOUR_CANDIDATES` samples
-    whose main colour is nearest.  None when there is no such sample.
+    whose main colour is nearest.  None when there is no such sample.  ``index`` as for :func:`search`.
     """
     if by not in ("surface", "color", "colour"):
         raise InputError(f"by must be surface or color, got {by!r}")
     if not 1 <= limit <= MAX_PER_PAGE:
         raise InputError(f"limit must be from 1 to {MAX_PER_PAGE}, got {limit}")
-    index = current_index(session)
+    index = index if index is not None else current_index(session)
     position = index.position.get(sample_id)
     if position is None:
         return None

@@ -1,15 +1,43 @@
-"""Dependencies the routes declare: settings, the open catalogue, a database session, the write token."""
+"""Dependencies the routes declare: settings, the open catalogue, a database session, the search index,
+the write token.
+
+The search index (:mod:`selvedge.catalogue.index`) is rebuilt off the event loop
+-------------------------------------------------------------------------------
+
+A write bumps the catalogue's generation; the next search (or similar-samples request) in each process
+reads that generation (one indexed read, as every search does) and, finding its index older, starts a
+rebuild in a worker thread — one per process at a time; a rebuild already running is joined, and one
+asked for during it (a write that came after it took its snapshot) runs right after it, so no write is
+left out.  The finished index is swapped in with one assignment.  Meanwhile:
+
+* a search that finds the index behind waits for the rebuild up to :data:`FRESH_WAIT_S` — awaiting, so
+  the event loop serves everything else — and past that answers from the previous index: it is stale by
+  at most the writes the rebuild in flight (and the one queued after it) will bring in;
+* reads of one sample (``GET /api/samples/{id}``), health and files read the database and are always
+  current; so is a write's own response, which is where a client that needs read-your-writes gets them;
+* any search that starts after the swap sees the new data; every search response says which generation
+  of the catalogue it was answered from, in :data:`INDEX_GENERATION_HEADER`;
+* a rebuild that fails is logged and changes nothing: searches keep the previous index, and the next
+  search after :data:`RETRY_AFTER_S` tries again.
+
+With ``selvedge serve --workers N`` each process does this for itself: each sees the others' writes
+through the generation in the shared database.
+"""
 
 from __future__ import annotations
 
+import asyncio
+import logging
 from collections.abc import AsyncIterator
 from typing import Annotated
 
-from fastapi import Depends, Request
+import anyio.to_thread
+from fastapi import Depends, Request, Response
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 
 from selvedge.catalogue import tokens
+from selvedge.catalogue.index import CatalogueIndex, IndexCache, change_key, index_cache
 from selvedge.catalogue.store import Catalogue
 from selvedge.server.errors import ApiError
 from selvedge.server.settings import Settings
@@ -41,11 +69,108 @@ async def get_session(catalogue: CatalogueDep) -> AsyncIterator[Session]:
 
 SessionDep = Annotated[Session, Depends(get_session)]
 
+logger = logging.getLogger("selvedge.server")
+
+#: How long a search that finds the index behind the catalogue waits for the rebuild before answering
+#: from the previous index, seconds (a small catalogue rebuilds well within it, so its searches are current).
+FRESH_WAIT_S = 0.25
+#: After a failed rebuild, the next one starts no sooner than this, seconds.
+RETRY_AFTER_S = 5.0
+#: The response header that gives the catalogue generation a search was answered from.
+INDEX_GENERATION_HEADER = "Selvedge-Index-Generation"
+
+
+class IndexRefresher:
+    """Keeps one process's search index current from its event loop: rebuilds run in a worker thread,
+    one at a time, and requests wait for them only up to :data:`FRESH_WAIT_S` (see the module's notes)."""
+
+    def __init__(self, catalogue: Catalogue, cache: IndexCache) -> None:
+        self.loop = asyncio.get_running_loop()
+        self._catalogue = catalogue
+        self.cache = cache
+        self._wanted = 0  # the newest generation a request has seen
+        self._task: asyncio.Task[None] | None = None
+        self._swapped = asyncio.Event()  # set (and replaced) whenever a rebuild ends
+        self._failed_at: float | None = None
+
+    def _fresh(self, generation: int) -> bool:
+        index = self.cache.index
+        return index is not None and index.generation >= generation
+
+    async def index(self, generation: int) -> CatalogueIndex:
+        """The index to answer a request that read ``generation`` from the database."""
+        if not self._fresh(generation):
+            self._wanted = max(self._wanted, generation)
+            self._start()
+            deadline = self.loop.time() + FRESH_WAIT_S
+            while not self._fresh(generation) and self._task is not None:
+                # With no index at all yet (never, once the app has started), wait for the first.
+                timeout = None if self.cache.index is None else deadline - self.loop.time()
+                if timeout is not None and timeout <= 0:
+                    break  # answer from the previous index
+                try:
+                    await asyncio.wait_for(self._swapped.wait(), timeout)
+                except TimeoutError:
+                    break
+        index = self.cache.index
+        if index is None:
+            raise ApiError(503, "unavailable", "The search index could not be built; try again shortly.")
+        return index
+
+    def _start(self) -> None:
+        if self._task is not None:
+            return  # the running rebuild looks at self._wanted when it ends
+        if self._failed_at is not None and self.loop.time() - self._failed_at < RETRY_AFTER_S:
+            return
+        self._task = self.loop.create_task(self._rebuild())
+
+    async def _rebuild(self) -> None:
+        try:
+            while True:
+                try:
+                    built = await anyio.to_thread.run_sync(self.cache.rebuild, self._catalogue.session)
+                except Exception:
+                    self._failed_at = self.loop.time()
+                    logger.exception("Rebuilding the search index failed; searches keep the previous index.")
+                    return
+                self._failed_at = None
+                self._notify()
+                if built.generation >= self._wanted:
+                    return
+        finally:
+            self._task = None
+            self._notify()
+
+    def _notify(self) -> None:
+        self._swapped.set()
+        self._swapped = asyncio.Event()
+
+
+def _refresher(request: Request, catalogue: Catalogue, url: str) -> IndexRefresher:
+    """The app's refresher for this event loop (a new loop, as in a second test client, gets its own)."""
+    refresher: IndexRefresher | None = getattr(request.app.state, "index_refresher", None)
+    if refresher is None or refresher.loop is not asyncio.get_running_loop() or refresher.cache is not index_cache(url):
+        refresher = IndexRefresher(catalogue, index_cache(url))
+        request.app.state.index_refresher = refresher
+    return refresher
+
+
+async def get_index(request: Request, response: Response, session: SessionDep,
+                    catalogue: CatalogueDep) -> CatalogueIndex:
+    """The search index to answer from: current, or the previous one while a rebuild runs."""
+    url, generation = change_key(session)
+    index = await _refresher(request, catalogue, url).index(int(generation or 0))
+    response.headers[INDEX_GENERATION_HEADER] = str(index.generation)
+    return index
+
+
+IndexDep = Annotated[CatalogueIndex, Depends(get_index)]
+
 bearer = HTTPBearer(
     auto_error=False,
     scheme_name="token",
-    description="A write token from `selvedge token create --name NAME [--expires-days DAYS]`, sent as "
-                "`Authorization: Bearer <token>`.",
+    description="A write token from `selvedge token create --name me` (run against the server's catalogue), "
+                "sent as `Authorization: Bearer <token>`.",
 )
 
 

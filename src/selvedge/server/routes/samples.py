@@ -20,7 +20,7 @@ from selvedge.catalogue.metadata import normalise_metadata
 from selvedge.catalogue.uploads import extract_capture_zip
 from selvedge.errors import InputError
 from selvedge.server import present, schemas
-from selvedge.server.deps import CatalogueDep, SessionDep, SettingsDep, TokenDep
+from selvedge.server.deps import CatalogueDep, IndexDep, SessionDep, SettingsDep, TokenDep
 from selvedge.server.errors import ApiError
 from selvedge.server.multipart import Upload, check_json_field, receive_upload
 from selvedge.server.openapi import error_responses, upload_body
@@ -77,6 +77,7 @@ def _not_found(sample_id: str) -> ApiError:
 async def list_samples(
     request: Request,
     session: SessionDep,
+    index: IndexDep,
     q: Annotated[str | None, Query(description="Words to find in names, descriptions, fibres, tags, supplier… "
                                                "(every word, as a prefix).", max_length=200)] = None,
     construction: Annotated[list[str] | None, Query(description="U3M material type, e.g. Knit." + _LIST_HELP)] = None,
@@ -115,16 +116,15 @@ async def list_samples(
             detail={"parameter": unknown[0], "known": list(known)},
         )
     query = catalogue_search.parse_query(pairs)
-    result = catalogue_search.search(session, query)
+    result = catalogue_search.search(session, query, index=index)
     pages = math.ceil(result.total / query.per_page) if result.total else 0
     grouped: dict[str, list[str]] = {}
     for name, value in pairs:
         grouped.setdefault(name, []).append(value)
-    effective_sort = query.sort or ("colour" if query.colour_lab else "relevance" if query.q else "-created")
     return schemas.SampleList(
         data=[present.sample_summary(request, s, distance=result.distances.get(s.id)) for s in result.items],
         meta=schemas.PageMeta(
-            total=result.total, page=query.page, per_page=query.per_page, pages=pages, sort=effective_sort,
+            total=result.total, page=query.page, per_page=query.per_page, pages=pages, sort=result.sort,
             query=grouped,
             facets=present.facets(result.facets, query.filters, query.ranges, catalogue_search.WEIGHT_BUCKETS)
             if query.facets else None,
@@ -159,11 +159,12 @@ async def get_sample(request: Request, session: SessionDep, sample_id: SampleId)
 async def similar_samples(
     request: Request,
     session: SessionDep,
+    index: IndexDep,
     sample_id: SampleId,
     by: Annotated[Literal["surface", "color", "colour"], Query(description="surface (relief) or color (colour).")] = "surface",
     limit: Annotated[int, Query(ge=1, le=catalogue_search.MAX_PER_PAGE, description="How many (1 to 100).")] = 12,
 ) -> schemas.SimilarList:
-    ranked = catalogue_search.similar(session, sample_id=sample_id, by=by, limit=limit)
+    ranked = catalogue_search.similar(session, sample_id=sample_id, by=by, limit=limit, index=index)
     if ranked is None:
         raise _not_found(sample_id)
     return schemas.SimilarList(
