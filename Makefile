@@ -39,7 +39,7 @@ $(CHROMIUM):
 # `npm ci` again only when the lock changes (it empties node_modules, then the stamp is written).
 $(NPM_STAMP): $(WEB)/package-lock.json
 	@command -v npm >/dev/null || { echo "npm is missing: the front end needs Node.js >= 20.19 with npm" >&2; exit 1; }
-	cd $(WEB) && npm ci --no-audit --no-fund --loglevel=error
+	cd $(WEB) && SCARF_ANALYTICS=false npm ci --no-audit --no-fund --loglevel=error
 	@touch $@
 
 # Vite empties $(FRONTEND) and writes it anew; its index.html is the stamp. Listing the folders of

@@ -84,17 +84,10 @@ def test_gltf_preview_with_blob_textures_under_the_policy(csp_page, site):
 
 
 def test_docs_inline_script_runs_under_the_docs_policy(csp_page, site, console):
-    """Swagger UI comes from its CDN, which the tests cannot reach: a stand-in bundle records that the page's
-    inline script called it. The docs' policy allows that script by hash, and nothing inline else."""
-    stand_in = "window.SwaggerUIBundle = (options) => { document.body.dataset.swagger = options.url; };" \
-               " SwaggerUIBundle.presets = {apis: {}}; window.SwaggerUIStandalonePreset = {};"
-    csp_page.route("https://cdn.jsdelivr.net/**", lambda route: route.fulfill(
-        status=200, body=stand_in if route.request.url.endswith(".js") else "",
-        content_type="text/javascript" if route.request.url.endswith(".js") else "text/css",
-        headers={"Access-Control-Allow-Origin": "*"}))
-    csp_page.route("https://fastapi.tiangolo.com/**", lambda route: route.fulfill(status=204))
+    """Swagger UI (the package's own copy) starts from the page's inline script, which the docs' policy
+    allows by hash, and nothing inline else."""
     open_checked(csp_page, f"{site.url}/docs", kind="docs")
-    csp_page.wait_for_function("() => document.body.dataset.swagger === '/openapi.json'", timeout=TIMEOUT_MS)
+    csp_page.locator(".swagger-ui .opblock").first.wait_for(timeout=TIMEOUT_MS)
     assert violations(csp_page) == []
     # An injected inline script is refused (and reported), which is the point of the policy.
     console.allow(r"inline script violates the following Content Security Policy")

@@ -5,6 +5,7 @@ server cannot be made to do on purpose (a 500)."""
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import base64
 import hashlib
 import re
@@ -141,10 +142,20 @@ def test_docs_run_their_own_inline_script_by_hash(server):
     assert len(inline) == 1 and "'/openapi.json'" in inline[0]
     assert sha256_source(inline[0]) in policy["script-src"]
     assert "'unsafe-inline'" not in policy["script-src"] and "'unsafe-eval'" not in policy["script-src"]
-    for src in re.findall(r'<script src="([^"]+)"', docs.text) + re.findall(r'stylesheet" href="([^"]+)"', docs.text):
-        origin = re.match(r"https://[^/]+", src).group()
-        assert origin in policy["script-src"] or origin in policy["style-src"], src
+    # Swagger UI is the package's own, never a CDN's: scripts and styles from this server only.
+    assert policy["script-src"][0] == "'self'" and policy["style-src"] == ["'self'"]
+    assert policy["img-src"] == ["'self'", "data:"]
+    assets = re.findall(r'<script src="([^"]+)"', docs.text) + re.findall(r'<link[^>]* href="([^"]+)"', docs.text)
+    assert sorted(assets) == ["/docs/swagger-ui/favicon-32x32.png", "/docs/swagger-ui/swagger-ui-bundle.js",
+                              "/docs/swagger-ui/swagger-ui.css"], assets
+    if (BUILT_FRONT_END / "swagger-ui" / "swagger-ui-bundle.js").is_file():
+        for url, media in zip(sorted(assets), ("image/png", "javascript", "text/css"), strict=True):
+            asset = server.client.get(url)
+            assert asset.status_code == 200 and media in asset.headers["content-type"], url
+            assert int(asset.headers["content-length"]) > 100 and asset.headers.get("etag"), url
+        assert "Swagger UI's files are not built" not in docs.text
     assert policy["connect-src"] == ["'self'"]  # /openapi.json and "Try it out"
+    assert "selvedge token create --name me" in server.client.get("/openapi.json").text
     assert '"validatorUrl": null' in docs.text  # no schema URL sent to an online validator
 
     redirect = server.client.get("/docs/oauth2-redirect")
@@ -188,7 +199,9 @@ def in_process(tmp_path, requests):
             async with httpx.AsyncClient(transport=transport, base_url="http://test") as client:
                 return [await client.request(method, path, headers=headers) for method, path, headers in requests]
 
-    return asyncio.run(run())
+    # In a thread of its own: a worker that also ran the browser tests has Playwright's loop running here.
+    with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool:
+        return pool.submit(asyncio.run, run()).result()
 
 
 def test_server_errors_preflights_and_the_small_page_carry_the_headers(tmp_path):

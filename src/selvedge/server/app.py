@@ -36,9 +36,10 @@ content-addressed: immutable, with the digest as ETag.
 (`construction=Knit&construction=Woven`), different parameters AND together, `weight_min`/`weight_max`
 are ranges; unknown parameters are a 400 `unknown_filter`.
 
-**Writes** (upload, edit, delete) need `Authorization: Bearer <token>` (`selvedge token create --name NAME
-[--expires-days DAYS]`): without one 401 `unauthorized`, with a wrong or revoked one 401 `invalid_token`, with
-an expired one 401 `token_expired`.
+**Writes** (upload, edit, delete) need `Authorization: Bearer <token>`: create one with
+`selvedge token create --name me` (with the server's `--catalogue PATH` if it is not the default; add
+`--expires-days 30` for one that expires). Without one 401 `unauthorized`, with a wrong or revoked one 401
+`invalid_token`, with an expired one 401 `token_expired`.
 
 **Timestamps** (`created_at`, `updated_at`) are RFC 3339 date-times in UTC, e.g. `2026-12-17T10:58:45.724563Z`.
 """

@@ -111,13 +111,14 @@ POLICIES: dict[str, Policy] = {
         "frame-ancestors": (_NONE,),
         "sandbox": (),
     }),
-    # /docs (Swagger UI, from its CDN until it is served from here): the page's inline script is added by
-    # hash per request (see selvedge.server.openapi.install_docs); it fetches /openapi.json and tries calls.
+    # /docs (Swagger UI, its script, stylesheet and favicon served from here under /docs/swagger-ui): the
+    # page's inline script is added by hash per request (see selvedge.server.openapi.install_docs); it
+    # fetches /openapi.json and tries calls. Nothing is loaded from elsewhere.
     "docs": Policy(csp={
         "default-src": (_NONE,),
-        "script-src": ("https://cdn.jsdelivr.net",),
-        "style-src": ("https://cdn.jsdelivr.net",),
-        "img-src": (_SELF, "data:", "https://fastapi.tiangolo.com"),
+        "script-src": (_SELF,),
+        "style-src": (_SELF,),
+        "img-src": (_SELF, "data:"),
         "connect-src": (_SELF,),
         "base-uri": (_NONE,),
         "form-action": (_SELF,),

@@ -7,12 +7,21 @@ from typing import Any
 from fastapi import FastAPI, Request
 from fastapi.openapi.docs import get_swagger_ui_html, get_swagger_ui_oauth2_redirect_html
 from fastapi.responses import HTMLResponse
+from fastapi.staticfiles import StaticFiles
 
 from selvedge.server.headers import POLICIES
 from selvedge.server.schemas import ErrorBody
+from selvedge.server.settings import BUILT_FRONT_END
 
 DOCS_URL = "/docs"
 OAUTH2_REDIRECT_URL = "/docs/oauth2-redirect"
+#: Swagger UI's own files (npm swagger-ui-dist, copied into the package's front end by its Vite build),
+#: served from here so that /docs needs no CDN: it works offline, under a 'self'-only policy.
+SWAGGER_UI_URL = "/docs/swagger-ui"
+SWAGGER_UI_DIR = BUILT_FRONT_END / "swagger-ui"
+#: Shown in the page until Swagger UI replaces it, when its files are missing (a front end never built).
+_NOT_BUILT = ('<p>Swagger UI\'s files are not built into this installation (run <code>make install</code>); '
+              'the API\'s description is at <a href="{openapi_url}">{openapi_url}</a>.</p>')
 #: Swagger UI's options: no online validator (its badge would send the schema's URL to a third party).
 SWAGGER_UI_PARAMETERS = {"validatorUrl": None}
 
@@ -73,20 +82,32 @@ def install_docs(app: FastAPI) -> None:
     """Swagger UI at /docs (and its OAuth2 redirect page), each under the ``docs`` row of the header policy.
 
     FastAPI's own /docs is switched off (``docs_url=None``): the page's inline script names the schema's URL,
-    which depends on the root path, so its hash is taken from the page as sent.
+    which depends on the root path, so its hash is taken from the page as sent. Swagger UI's script,
+    stylesheet and favicon are the package's own (:data:`SWAGGER_UI_URL`), never a CDN's.
     """
 
     async def swagger_ui(request: Request) -> HTMLResponse:
         root = str(request.scope.get("root_path", "")).rstrip("/")
-        return _with_policy(get_swagger_ui_html(
-            openapi_url=root + (app.openapi_url or "/openapi.json"),
+        openapi_url = root + (app.openapi_url or "/openapi.json")
+        response = get_swagger_ui_html(
+            openapi_url=openapi_url,
             title=f"{app.title} - Swagger UI",
             oauth2_redirect_url=root + OAUTH2_REDIRECT_URL,
+            swagger_js_url=f"{root}{SWAGGER_UI_URL}/swagger-ui-bundle.js",
+            swagger_css_url=f"{root}{SWAGGER_UI_URL}/swagger-ui.css",
+            swagger_favicon_url=f"{root}{SWAGGER_UI_URL}/favicon-32x32.png",
             swagger_ui_parameters=SWAGGER_UI_PARAMETERS,
-        ))
+        )
+        if not (SWAGGER_UI_DIR / "swagger-ui-bundle.js").is_file():
+            html = bytes(response.body).decode("utf-8").replace(
+                '<div id="swagger-ui">', '<div id="swagger-ui">' + _NOT_BUILT.format(openapi_url=openapi_url), 1)
+            response = HTMLResponse(html)
+        return _with_policy(response)
 
     async def swagger_ui_redirect(request: Request) -> HTMLResponse:
         return _with_policy(get_swagger_ui_oauth2_redirect_html())
 
     app.add_route(DOCS_URL, swagger_ui, include_in_schema=False)
     app.add_route(OAUTH2_REDIRECT_URL, swagger_ui_redirect, include_in_schema=False)
+    # Checked per request, not at start-up: the front end may be built after the app is created.
+    app.mount(SWAGGER_UI_URL, StaticFiles(directory=SWAGGER_UI_DIR, check_dir=False), name="swagger_ui")
