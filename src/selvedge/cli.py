@@ -650,6 +650,19 @@ def gc(catalogue: CatalogueOption = Path("catalogue"), database_url: DatabaseOpt
     out.print(f"{removed} unreferenced file(s) removed from {catalogue}")
 
 
+@contextmanager
+def _catalogue_session(catalogue: Path, database_url: str | None, *, create: bool = True):
+    """A database session on the catalogue; the catalogue is closed when the block ends."""
+    from selvedge.catalogue.store import open_catalogue
+
+    store = open_catalogue(catalogue, url=database_url, create=create)
+    try:
+        with store.session() as session:
+            yield session
+    finally:
+        store.close()
+
+
 @token_app.command("create")
 def token_create(
     name: Annotated[str, typer.Option(help="Who or what uses the token.")] = "default",
@@ -662,18 +675,13 @@ def token_create(
     database_url: DatabaseOption = None,
 ) -> None:
     """Create a bearer token for writes; it is printed once, keep it."""
-    from selvedge.catalogue.store import open_catalogue
     from selvedge.catalogue.tokens import MAX_EXPIRES_DAYS, create_token
 
     if expires_days is not None and not (np.isfinite(expires_days) and 0 < expires_days <= MAX_EXPIRES_DAYS):
         fail(f"--expires-days {expires_days:g} is out of range; give more than 0 and at most {MAX_EXPIRES_DAYS} "
              "days, or leave it out for a token that does not expire")
-    store = open_catalogue(catalogue, url=database_url)
-    try:
-        with store.session() as session:
-            token = create_token(session, name=name, expires_days=expires_days)
-    finally:
-        store.close()
+    with _catalogue_session(catalogue, database_url) as session:
+        token = create_token(session, name=name, expires_days=expires_days)
     out.print(token)
 
 
@@ -690,20 +698,15 @@ def token_list(
     database_url: DatabaseOption = None,
 ) -> None:
     """List every token: id, name, times and state (never the token: only its digest is stored)."""
-    from selvedge.catalogue.store import open_catalogue
     from rich.text import Text
 
     from selvedge.catalogue.tokens import list_tokens, revoked_at, token_state
 
-    store = open_catalogue(catalogue, url=database_url, create=False)
-    try:
-        with store.session() as session:
-            rows = [{"id": row.id, "name": row.name, "created_at": _token_time(row.created_at),
-                     "expires_at": _token_time(row.expires_at), "last_used_at": _token_time(row.last_used_at),
-                     "revoked_at": _token_time(revoked_at(row)), "state": token_state(row)}
-                    for row in list_tokens(session)]
-    finally:
-        store.close()
+    with _catalogue_session(catalogue, database_url, create=False) as session:
+        rows = [{"id": row.id, "name": row.name, "created_at": _token_time(row.created_at),
+                 "expires_at": _token_time(row.expires_at), "last_used_at": _token_time(row.last_used_at),
+                 "revoked_at": _token_time(revoked_at(row)), "state": token_state(row)}
+                for row in list_tokens(session)]
     if json_output:
         out.print_json(json.dumps(rows))
         return
@@ -729,15 +732,10 @@ def token_revoke(
     database_url: DatabaseOption = None,
 ) -> None:
     """Revoke a token: the API refuses it from then on (401 invalid_token)."""
-    from selvedge.catalogue.store import open_catalogue
     from selvedge.catalogue.tokens import revoke_token
 
-    store = open_catalogue(catalogue, url=database_url, create=False)
-    try:
-        with store.session() as session:
-            done = revoke_token(session, ref)
-    finally:
-        store.close()
+    with _catalogue_session(catalogue, database_url, create=False) as session:
+        done = revoke_token(session, ref)
     when = f" on {_token_time(done.revoked_at)}" if done.revoked_at is not None else ""
     if done.already:
         out.print(f"token {done.id} ({done.name}) was already revoked{when}; nothing changed", markup=False)

@@ -26,7 +26,7 @@ from selvedge.server.deps import INDEX_GENERATION_HEADER, IndexRefresher
 from .conftest import start_server, stop_server
 
 #: Bounded waits of the polls (never asserted on: a slow machine only makes a poll loop longer).
-POLL_S = 30.0
+POLL_S = 120.0  # a bound on the wait, not a speed test
 
 
 def search(client: httpx.Client, **params) -> tuple[list[str], int]:
