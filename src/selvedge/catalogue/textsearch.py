@@ -113,20 +113,6 @@ def _clean(text: str) -> str:
     return unicodedata.normalize("NFKC", text).encode("utf-8", "replace").decode("utf-8")
 
 
-def _edits(a: str, b: str) -> int:
-    """Optimal-string-alignment distance: insertions, deletions, substitutions, adjacent swaps."""
-    previous2: list[int] = []
-    previous = list(range(len(b) + 1))
-    for i, ca in enumerate(a, 1):
-        row = [i] + [0] * len(b)
-        for j, cb in enumerate(b, 1):
-            row[j] = min(previous[j] + 1, row[j - 1] + 1, previous[j - 1] + (ca != cb))
-            if i > 1 and j > 1 and ca == b[j - 2] and a[i - 2] == cb:
-                row[j] = min(row[j], previous2[j - 2] + 1)
-        previous2, previous = previous, row
-    return previous[-1]
-
-
 @dataclass(frozen=True)
 class TextField:
     """A document field in full-text search.
@@ -390,39 +376,48 @@ class TextIndex:
         """
         if limit is not None and limit < 1:
             raise ValueError(f"limit must be at least 1, got {limit}")
-        if fuzzy not in ("unknown", "always", "never") or prefix not in ("unknown", "always", "never"):
-            raise ValueError(f"fuzzy and prefix are 'unknown', 'always' or 'never', got {fuzzy!r}, {prefix!r}")
-        if not self._ids:
-            return {}
-        if not query.groups:
-            return dict.fromkeys(self._ids[:limit], 0.0)
-        parts = []
-        for group in query.groups:
-            part = self._group(group, fuzzy=fuzzy, prefix=prefix)
-            if part is None:  # a group nothing can match: neither can the query
-                return {}
-            parts.append(part)
-        combined = parts[0] if len(parts) == 1 else tantivy.Query.boolean_query(
-            [(tantivy.Occur.Must, part) for part in parts])
-        # With several segments Tantivy's ties at the cut-off are not by id: take all and cut here.
-        wanted = len(self._ids) if limit is None or not self._direct else min(limit, len(self._ids))
-        hits = self._searcher.search(combined, limit=wanted, count=False).hits
+        ordinals, scores = self._ranked(query, fuzzy=fuzzy, prefix=prefix, limit=limit)
         ids = self._ids
-        if self._direct:  # already best first, ties by doc number, which is id order
-            return {ids[address.doc]: score for score, address in hits}
-        positions = self._searcher.fast_field_values(_ORD, [address for _, address in hits])
-        ranked = sorted(((ids[int(p)], s) for (s, _), p in zip(hits, positions, strict=True) if p is not None),
-                        key=lambda item: (-item[1], item[0]))
-        return dict(ranked[:limit])
+        return {ids[k]: score for k, score in zip(ordinals.tolist(), scores.tolist(), strict=True)}
 
     def search_ordinals(self, query: AnalysedQuery, *, fuzzy: Policy = "unknown",
                         prefix: Policy = "unknown") -> tuple[np.ndarray, np.ndarray]:
         """:meth:`search` as arrays: the matching documents' ordinals (their order in :attr:`ids`) and
         scores, best first — for callers that keep per-document arrays in that order."""
-        ranked = self.search(query, fuzzy=fuzzy, prefix=prefix)
-        ordinal = self._ordinal
-        positions = np.fromiter((ordinal[i] for i in ranked), np.int64, len(ranked))
-        return positions, np.fromiter(ranked.values(), float, len(ranked))
+        return self._ranked(query, fuzzy=fuzzy, prefix=prefix, limit=None)
+
+    def _ranked(self, query: AnalysedQuery, *, fuzzy: Policy, prefix: Policy,
+                limit: int | None) -> tuple[np.ndarray, np.ndarray]:
+        """(ordinals, scores) of the matches, best first, ties by ordinal (which is id order)."""
+        if fuzzy not in ("unknown", "always", "never") or prefix not in ("unknown", "always", "never"):
+            raise ValueError(f"fuzzy and prefix are 'unknown', 'always' or 'never', got {fuzzy!r}, {prefix!r}")
+        size = len(self._ids)
+        if not query.groups:
+            everything = np.arange(size if limit is None else min(limit, size), dtype=np.int64)
+            return everything, np.zeros(len(everything))
+        parts = []
+        for group in query.groups:
+            part = self._group(group, fuzzy=fuzzy, prefix=prefix) if size else None
+            if part is None:  # a group nothing can match: neither can the query
+                return np.zeros(0, np.int64), np.zeros(0)
+            parts.append(part)
+        combined = parts[0] if len(parts) == 1 else tantivy.Query.boolean_query(
+            [(tantivy.Occur.Must, part) for part in parts])
+        # With several segments Tantivy's ties at the cut-off are not by id: take all and cut here.
+        wanted = size if limit is None or not self._direct else min(limit, size)
+        hits = self._searcher.search(combined, limit=wanted, count=False).hits
+        if not hits:
+            return np.zeros(0, np.int64), np.zeros(0)
+        found, addresses = zip(*hits, strict=True)
+        scores = np.asarray(found, float)
+        if self._direct:  # already best first, ties by doc number, which is the ordinal
+            return np.fromiter((a.doc for a in addresses), np.int64, len(addresses)), scores
+        stored = self._searcher.fast_field_values(_ORD, list(addresses))
+        known = np.fromiter((p is not None for p in stored), bool, len(stored))
+        ordinals = np.fromiter((int(p) for p in stored if p is not None), np.int64)
+        scores = scores[known]
+        order = np.lexsort((ordinals, -scores))[:limit]
+        return ordinals[order], scores[order]
 
     def prepare_suggestions(self) -> None:
         """Build the word list :meth:`suggest` uses now (it is otherwise built by the first suggestion)."""
@@ -466,10 +461,9 @@ class TextIndex:
             folded = self._terms(group.words, stem=False)  # as the index folds it ("ø" is "o")
             if len(folded) != 1:  # longer than any indexed word
                 return None
-            candidates = self._lexicon_now().near(folded[0], max_edits=1 if len(word) < 5 else 2)
-            for term in _vocabulary_words(vocabulary):
-                if abs(len(term) - len(word)) <= 2 and (edits := _edits(word, term)) <= (1 if len(word) < 5 else 2):
-                    candidates.append((term, edits, 0))
+            reach = 1 if len(word) < 5 else 2
+            candidates = [*self._lexicon_now().near(folded[0], max_edits=reach),
+                          *_vocabulary_lexicon(vocabulary).near(folded[0], max_edits=reach)]
             if not candidates:
                 return None
             nearest: dict[str, tuple[str | None, int, int]] = {}
@@ -508,6 +502,26 @@ def _vocabulary_words(vocabulary: QueryVocabulary) -> set[str]:
     return {words[0] for s in spellings if len(words := words_of(s)) == 1 and words[0].isalpha()}
 
 
+#: Word lists of the vocabularies suggestions have used, by identity (the vocabulary is kept so its id
+#: stays its own); a server has one, tests a few, so only the newest few are kept.
+_vocabulary_lexicons: dict[int, tuple[QueryVocabulary, _Lexicon]] = {}
+_vocabulary_lock = threading.Lock()
+_VOCABULARY_LEXICONS_KEPT = 8
+
+
+def _vocabulary_lexicon(vocabulary: QueryVocabulary) -> _Lexicon:
+    """The vocabulary's single words as a :class:`_Lexicon`, built on first use: looking for near words
+    through Tantivy's automaton instead of measuring the distance to each of them (30 ms a query)."""
+    with _vocabulary_lock:
+        found = _vocabulary_lexicons.get(id(vocabulary))
+        if found is None or found[0] is not vocabulary:
+            found = (vocabulary, _Lexicon.of_terms({word: 0 for word in _vocabulary_words(vocabulary)}))
+            _vocabulary_lexicons[id(vocabulary)] = found
+            while len(_vocabulary_lexicons) > _VOCABULARY_LEXICONS_KEPT:
+                del _vocabulary_lexicons[next(iter(_vocabulary_lexicons))]
+        return found[1]
+
+
 class _Lexicon:
     """Every indexed word, in a small Tantivy index of its own, to find the words near a typed one."""
 
@@ -519,11 +533,17 @@ class _Lexicon:
 
     @classmethod
     def build(cls, searcher: tantivy.Searcher, fields: Sequence[str]) -> _Lexicon:
+        """The words of an index's ``fields`` (alphabetic, two letters or more), with their frequencies."""
         frequency: dict[str, int] = {}
         for field in fields:
             for term, count in searcher.terms_with_prefix(field, ""):
                 if term.isalpha() and len(term) >= 2:
                     frequency[term] = max(frequency.get(term, 0), count)
+        return cls.of_terms(frequency)
+
+    @classmethod
+    def of_terms(cls, frequency: Mapping[str, int]) -> _Lexicon:
+        """A lexicon of the words ``frequency`` maps to their document counts."""
         # Most frequent first: a fuzzy search returns its matches in this order, so a cut keeps common words.
         terms = sorted(frequency.items(), key=lambda item: (-item[1], item[0]))
         builder = tantivy.SchemaBuilder()
@@ -551,8 +571,8 @@ class _Lexicon:
             for _, address in hits:
                 term, count = self._terms[address.doc] if self._direct else (
                     str(self._searcher.doc(address)["term"][0]), 0)
-                if term != word:
-                    found.append((term, _edits(word, term), -count))
+                if term != word:  # nothing was nearer, so every other hit is ``distance`` away
+                    found.append((term, distance, -count))
             if found:
                 break
         return found
