@@ -430,9 +430,7 @@ def seed_catalogue(folder: Path, count: int = 10_000, *, seed: int = 0, batch: i
                 session.execute(insert(SampleFibre), [r for r in fibres if r["sample_id"] in ids])
                 session.execute(insert(SampleValue), [r for r in tags if r["sample_id"] in ids])
                 session.execute(insert(SampleFile), [r for r in files if r["sample_id"] in ids])
-                bump = getattr(models, "bump_generation", None)  # the write generation caches key on
-                if bump is not None:
-                    bump(session)
+                models.bump_generation(session, ids)  # the write generation and change log indexes key on
             log(f"  seeded {min(start + batch, count)}/{count}")
         timings["insert_s"] = time.perf_counter() - t0
         with catalogue.session() as session:

@@ -27,17 +27,23 @@ import time
 from collections.abc import Callable, Sequence
 from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
-from typing import Any, Final, cast
+from typing import Any, Final
 
 import numpy as np
 from sqlalchemy import Engine, select
 from sqlalchemy.orm import Session
 
+from selvedge.catalogue import columns
+from selvedge.catalogue.columns import Codes, Pairs
+from selvedge.catalogue.entries import FibreShare, SampleCard, SampleEntry, read_entries
 from selvedge.catalogue.fields import FIELDS, FieldRegistry
-from selvedge.catalogue.licences import default_licence
-from selvedge.catalogue.models import CatalogueState, Sample, SampleFibre, SampleFile, SampleValue
-from selvedge.catalogue.searchwords import COLOUR_TEXT, text_fields
+from selvedge.catalogue.models import ALL_SAMPLES, CatalogueState, SampleChange
+from selvedge.catalogue.searchwords import text_fields
 from selvedge.catalogue.textsearch import TextIndex
+
+__all__ = ["TEXT_CACHE_SIZE", "CatalogueIndex", "Codes", "FibreShare", "IndexCache", "Pairs", "SampleCard",
+           "build_index", "change_key", "changes_since", "current_index", "index_cache", "read_generation",
+           "refresh_index", "update_index"]
 
 #: Full-text results remembered per catalogue generation (typing a query repeats its prefixes).
 TEXT_CACHE_SIZE = 256
@@ -46,60 +52,11 @@ TEXT_CACHE_SIZE = 256
 #: Read once, here; unset (always, outside tests) it costs nothing.
 TEST_GATE_ENV = "SELVEDGE_TEST_INDEX_GATE"
 _TEST_GATE: Final = os.environ.get(TEST_GATE_ENV) or None
-@dataclass(frozen=True)
-class FibreShare:
-    fibre: str
-    percent: float
-
-
-@dataclass(frozen=True)
-class SampleCard:
-    """What a result list shows of a sample, held in the index so a page needs no query.
-
-    ``values`` holds the registry's card fields (``Field.card``) by name; fibres as :class:`FibreShare` s.
-    """
-
-    id: str
-    name: str
-    values: dict[str, Any]
-    colour_family: str | None
-    dominant_colours: list
-    thumbnail_digest: str | None
-    thumbnail_extension: str | None
-
-    @property
-    def colour_hex(self) -> str | None:
-        colours = self.dominant_colours or []
-        return colours[0].get("hex") if colours and isinstance(colours[0], dict) else None
-
-    @property
-    def fibres(self) -> tuple[FibreShare, ...]:
-        return tuple(self.values.get("fibres") or ())
-
-
-@dataclass
-class Codes:
-    """A facet's values as integer codes into ``values`` (-1: none)."""
-
-    values: list[str]
-    codes: np.ndarray  # (N,) for single-valued facets
-
-    def __post_init__(self) -> None:
-        self.lookup = {v: k for k, v in enumerate(self.values)}
-
-
-@dataclass
-class Pairs:
-    """A multi-valued facet as (sample position, value code) pairs (fibres: with their percentages)."""
-
-    values: list[str]
-    positions: np.ndarray
-    codes: np.ndarray
-    amounts: np.ndarray | None = None
-
-    def __post_init__(self) -> None:
-        self.lookup = {v: k for k, v in enumerate(self.values)}
-
+#: An update instead of a rebuild when a write changed at most this share of the samples (or 100)...
+UPDATE_SHARE = 0.1
+#: ...and the index has been updated fewer times than this since it was built (each update leaves Tantivy
+#: a segment and deleted documents, and the suggestions' word list a layer; a rebuild starts clean).
+MAX_UPDATES = 1000
 
 @dataclass
 class CatalogueIndex:
@@ -119,8 +76,19 @@ class CatalogueIndex:
     text_positions: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # engine ordinal -> position
     fields: FieldRegistry = FIELDS
     text_cache: dict[tuple, Any] = field(default_factory=dict)
-    #: Anything a reader derives once per sample and index (the server keeps its result cards here).
+    #: Anything a reader derives once per index (facet count tables).
     derived: dict[Any, Any] = field(default_factory=dict)
+    #: The samples as read (by position), from which an update assembles the next index.
+    entries: list[SampleEntry] = field(default_factory=list)
+    #: What readers derive once per sample (the server's result cards), by sample id; carried over by an
+    #: update for the samples it did not change.
+    per_sample: dict[str, dict[Any, Any]] = field(default_factory=dict)
+    #: Updates since the last full build.
+    updates: int = 0
+    #: What an update re-sorts by: ids, creation times and lower-case names as arrays, by position.
+    id_array: np.ndarray = field(default_factory=lambda: np.zeros(0, str))
+    created: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    name_keys: np.ndarray = field(default_factory=lambda: np.zeros(0, str))
 
     @property
     def weight(self) -> np.ndarray:
@@ -204,12 +172,6 @@ class CatalogueIndex:
         return [(values[k], int(c)) for k, c in zip(order.tolist(), counts[order].tolist(), strict=True)]
 
 
-def _encode(values: list[str | None]) -> Codes:
-    vocabulary = sorted({v for v in values if v is not None})
-    lookup = {v: k for k, v in enumerate(vocabulary)}
-    return Codes(vocabulary, np.array([lookup.get(v, -1) if v is not None else -1 for v in values], np.int32))
-
-
 def change_key(session: Session) -> tuple:
     """What identifies the catalogue's state: its URL and write generation (one indexed read).
 
@@ -244,147 +206,60 @@ def _url_key(engine: Engine) -> str:
     return _url_key_of(engine.url)
 
 
-def _column_facets(session: Session, rows: Sequence[Any], registry: FieldRegistry) -> dict[str, Codes]:
-    """Codes of the single-valued facets; a sample without a licence counts under the catalogue's default."""
-    single = {}
-    for spec in registry.facets:
-        if spec.multi or spec.facet is None:
-            continue
-        values = [getattr(r, spec.name) for r in rows]
-        if spec.name == "licence":
-            fallback = default_licence(session)
-            values = [v or fallback for v in values]
-        single[spec.facet] = _encode(cast("list[str | None]", values))
-    return single
+def changes_since(session: Session, since: int, until: int) -> set[str] | None:
+    """The ids of the samples the writes after generation ``since`` (up to ``until``) changed; None when
+    the change log cannot say (a write that changed every sample, or generations it no longer keeps)."""
+    if until < since:
+        return None
+    rows = session.execute(select(SampleChange.generation, SampleChange.sample_id)
+                           .where(SampleChange.generation > since, SampleChange.generation <= until)).all()
+    if len({generation for generation, _ in rows}) != until - since:
+        return None
+    changed = {sample_id for _, sample_id in rows}
+    return None if ALL_SAMPLES in changed else changed
 
 
-def _value_lists(session: Session) -> dict[str, dict[str, list[str]]]:
-    """Every ``sample_values`` list: sample id → field → values in order."""
-    lists: dict[str, dict[str, list[str]]] = {}
-    rows = session.execute(select(SampleValue.sample_id, SampleValue.field, SampleValue.value)
-                           .order_by(SampleValue.sample_id, SampleValue.field, SampleValue.position))
-    for sample_id, name, value in rows:
-        lists.setdefault(sample_id, {}).setdefault(name, []).append(value)
-    return lists
-
-
-def _list_facets(fibres: dict[str, list[FibreShare]], lists: dict[str, dict[str, list[str]]],
-                 position: dict[str, int], registry: FieldRegistry) -> dict[str, Pairs]:
-    """(sample, value) pairs of the multi-valued facets: fibres (with percentages) and ``sample_values`` lists."""
-    grouped: dict[str, list[tuple[str, str, float]]] = {}
-    for spec in registry.facets:
-        if not (spec.multi and spec.facet):
-            continue
-        if spec.storage == "fibres":
-            grouped[spec.facet] = [(s, f.fibre, f.percent) for s, shares in fibres.items() for f in shares]
-        else:
-            grouped[spec.facet] = [(s, v, 0.0) for s, own in lists.items() for v in own.get(spec.name, ())]
-    multi: dict[str, Pairs] = {}
-    for facet, pairs in grouped.items():
-        vocabulary = sorted({v for _, v, _ in pairs})
-        lookup = {v: k for k, v in enumerate(vocabulary)}
-        kept = [(position[s], lookup[v], p) for s, v, p in pairs if s in position]
-        multi[facet] = Pairs(vocabulary, np.array([k[0] for k in kept], np.int64), np.array([k[1] for k in kept], np.int32),
-                             np.array([k[2] for k in kept], float))
-    return multi
-
-
-def _text_index(rows: Sequence[Any], fibres: dict[str, list[FibreShare]], lists: dict[str, dict[str, list[str]]],
-                registry: FieldRegistry) -> TextIndex:
-    """The full-text engine over every sample (:func:`selvedge.catalogue.rows.text_document` of each)."""
-    from selvedge.catalogue.rows import text_document
-
-    available = set(rows[0]._fields) if rows else set()
-    names = [spec.name for spec in registry.text if spec.name in available]
-
-    def document(r: Any) -> dict[str, list[str]]:
-        fields: dict[str, Any] = {name: getattr(r, name) for name in names}
-        fields.update(lists.get(r.id, {}))
-        fields["fibres"] = [{"fibre": f.fibre} for f in fibres.get(r.id, ())]
-        fields["extra"] = r.extra or {}
-        own = list(fields.get(COLOUR_TEXT) or [])
-        fields[COLOUR_TEXT] = own + [c["name"] for c in r.dominant_colours or [] if isinstance(c, dict) and c.get("name")]
-        return text_document(fields, registry=registry)
-
-    text = TextIndex.build(((r.id, document(r)) for r in rows), fields=text_fields(registry))
-    text.prepare_suggestions()  # here, in the rebuilding thread, not in the first empty search
-    return text
-
-
-def _descriptor_matrix(blobs: list[bytes | None]) -> tuple[np.ndarray, np.ndarray]:
-    """Surface descriptors as unit rows (N, D) float32, and which samples have one."""
-    sizes = {len(b) for b in blobs if b is not None}
-    width = (max(sizes) // 4) if sizes else 0
-    matrix = np.zeros((len(blobs), width), np.float32)
-    has = np.zeros(len(blobs), bool)
-    for k, blob in enumerate(blobs):
-        if blob is not None and len(blob) == width * 4:
-            matrix[k] = np.frombuffer(blob, np.float32)
-            has[k] = True
-    lengths = np.linalg.norm(matrix, axis=1, keepdims=True)
-    matrix /= np.where(lengths > 0, lengths, 1.0)
-    return matrix, has
+def _with_text(built: dict[str, Any], key: tuple, registry: FieldRegistry, text: TextIndex,
+               **rest: Any) -> CatalogueIndex:
+    return CatalogueIndex(key=key, text=text, fields=registry, **built, **rest,
+                          text_positions=text.positions(built["position"]))
 
 
 def build_index(session: Session, key: tuple, *, registry: FieldRegistry = FIELDS) -> CatalogueIndex:
-    columns = {spec.name: getattr(Sample, spec.name) for spec in registry.columns if hasattr(Sample, spec.name)}
-    base = (Sample.id, Sample.created_at, Sample.colour_l, Sample.colour_a, Sample.colour_b,
-            Sample.surface_descriptor, Sample.dominant_colours, Sample.extra)
-    rows = session.execute(select(*base, *columns.values())).all()  # rows read by name, never by position
-    ids = [r.id for r in rows]
-    position = {sample_id: k for k, sample_id in enumerate(ids)}
-    fibres: dict[str, list[FibreShare]] = {}
-    for sample_id, fibre, percent in session.execute(
-        select(SampleFibre.sample_id, SampleFibre.fibre, SampleFibre.percent).order_by(
-            SampleFibre.sample_id, SampleFibre.position)
-    ).all():
-        fibres.setdefault(sample_id, []).append(FibreShare(fibre, percent))
-    lists = _value_lists(session)
-    single = _column_facets(session, rows, registry)
-    multi = _list_facets(fibres, lists, position, registry)
-    descriptors, has = _descriptor_matrix([r.surface_descriptor for r in rows])
-    created = np.array([r.created_at.timestamp() if r.created_at is not None else 0.0 for r in rows])
-    thumbnails = {
-        sample_id: (digest, extension)
-        for sample_id, digest, extension in session.execute(
-            select(SampleFile.sample_id, SampleFile.digest, SampleFile.extension).where(SampleFile.role == "thumbnail")
-        ).all()
-    }
-    card_columns = [spec.name for spec in registry.cards if spec.name in columns]
-    card_lists = [spec.name for spec in registry.cards if spec.storage == "values"]
+    """The index of every sample, read afresh."""
+    read = read_entries(session, registry)
+    text = TextIndex.build(((e.id, document) for e, document in read), fields=text_fields(registry))
+    text.prepare_suggestions()  # here, in the building thread, not in the first empty search
+    return _with_text(columns.assemble([e for e, _ in read], registry), key, registry, text)
 
-    def card(r: Any) -> SampleCard:
-        values: dict[str, Any] = {name: getattr(r, name) for name in card_columns}
-        own = lists.get(r.id, {})
-        values.update({name: tuple(own.get(name, ())) for name in card_lists})
-        values["fibres"] = tuple(fibres.get(r.id, ()))
-        digest, extension = thumbnails.get(r.id, (None, None))
-        return SampleCard(id=r.id, name=r.name, values=values, colour_family=r.colour_family,
-                          dominant_colours=r.dominant_colours or [], thumbnail_digest=digest,
-                          thumbnail_extension=extension)
 
-    numbers = {spec.range: np.array([getattr(r, spec.name) if getattr(r, spec.name) is not None else np.nan
-                                     for r in rows], float)
-               for spec in registry.ranges if spec.range and spec.name in columns}
-    text = _text_index(rows, fibres, lists, registry)
-    return CatalogueIndex(
-        key=key,
-        ids=ids,
-        position=position,
-        single=single,
-        multi=multi,
-        numbers=numbers,
-        created_order=np.lexsort((np.array(ids), created)),
-        name_order=np.array(sorted(range(len(rows)), key=lambda k: (rows[k].name.lower(), ids[k])), np.int64),
-        lab=np.array([[r.colour_l, r.colour_a, r.colour_b] if r.colour_l is not None else [np.nan] * 3 for r in rows],
-                     float).reshape(-1, 3),
-        descriptors=descriptors,
-        has_descriptor=has,
-        cards=[card(r) for r in rows],
-        text=text,
-        text_positions=np.array([position[i] for i in text.ids], np.int64),
-        fields=registry,
-    )
+def update_index(session: Session, index: CatalogueIndex, key: tuple, changed: set[str]) -> CatalogueIndex:
+    """The index after writes that changed the samples ``changed`` (added, edited or deleted): those are
+    read again, the other entries reused; ``index`` itself is left as it was for readers holding it."""
+    registry = index.fields
+    read = {e.id: (e, document) for e, document in read_entries(session, registry, sorted(changed))}
+    if index.text is None:
+        return build_index(session, key, registry=registry)
+    text = index.text.updated(((i, document) for i, (_, document) in read.items()), removed=changed - set(read))
+    per_sample = dict(index.per_sample)  # one C-level copy: safe beside readers adding to it
+    for sample_id in changed:
+        per_sample.pop(sample_id, None)
+    patched = columns.patch(index, {i: e for i, (e, _) in read.items()}, changed)
+    return _with_text(patched, key, registry, text, per_sample=per_sample, updates=index.updates + 1)
+
+
+def refresh_index(session: Session, current: CatalogueIndex | None, key: tuple, *,
+                  registry: FieldRegistry = FIELDS) -> CatalogueIndex:
+    """The index at ``key``: ``current`` updated with the samples written since, when the change log says
+    which and they are few (:data:`UPDATE_SHARE`, :data:`MAX_UPDATES`), else built afresh."""
+    if current is not None and current.key[0] == key[0] and current.fields is registry:
+        if current.key == key:
+            return current
+        changed = changes_since(session, current.generation, int(key[1] or 0))
+        if (changed is not None and len(changed) <= max(100, UPDATE_SHARE * current.size)
+                and current.updates < MAX_UPDATES):
+            return update_index(session, current, key, changed)
+    return build_index(session, key, registry=registry)
 
 
 class IndexCache:
@@ -413,7 +288,7 @@ class IndexCache:
             return index
         with self._lock:
             if self._index is None or self._index.key != key:
-                self._swap(build_index(session, key, registry=self.registry))
+                self._swap(refresh_index(session, self._index, key, registry=self.registry))
             assert self._index is not None
             return self._index
 
@@ -429,7 +304,7 @@ class IndexCache:
                 current = self._index
                 if current is not None and current.key[0] == key[0] and current.generation >= int(key[1] or 0):
                     return current
-                built = build_index(session, key, registry=self.registry)
+                built = refresh_index(session, current, key, registry=self.registry)
             if _TEST_GATE is not None:
                 while not os.path.exists(_TEST_GATE):
                     time.sleep(0.02)

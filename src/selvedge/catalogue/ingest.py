@@ -27,7 +27,7 @@ from selvedge.catalogue import colournames, descriptors, faults
 from selvedge.catalogue.metadata import normalise_metadata
 from selvedge.catalogue.downloads import download_files
 from selvedge.catalogue.fields import FIELDS, FieldRegistry
-from selvedge.catalogue.models import Sample, SampleFile, bump_generation
+from selvedge.catalogue.models import Sample, SampleFile, bump_generation, new_id
 from selvedge.catalogue.rows import apply_fields
 from selvedge.catalogue.store import Catalogue, hash_file
 from selvedge.errors import InputError
@@ -396,7 +396,8 @@ def _commit(catalogue: Catalogue, sample: Sample, sources: list[tuple[StoredFile
     with catalogue.session() as session, session.begin():
         # First, so the transaction holds the write lock from here: a collection cannot run
         # between the check of the blobs below and the commit.
-        bump_generation(session)
+        sample.id = sample.id or new_id()
+        bump_generation(session, [sample.id])
         session.add(sample)
         session.flush()
         # A collection may have removed a blob found in place before the lock (its last sample

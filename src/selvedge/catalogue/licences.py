@@ -86,7 +86,7 @@ def set_default_licence(session: Session, value: str) -> str:
 
     identifier = canonical_licence(value)
     session.execute(update(CatalogueState).where(CatalogueState.id == 1).values(default_licence=identifier))
-    bump_generation(session)
+    bump_generation(session, None)  # every sample without a licence of its own
     session.commit()
     return identifier
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import uuid
 from datetime import datetime, timezone
+from collections.abc import Iterable
 from typing import TYPE_CHECKING, Any
 
 from sqlalchemy import JSON, DateTime, Float, ForeignKey, Index, Integer, LargeBinary, String, Text, UniqueConstraint
@@ -180,14 +181,44 @@ class CatalogueState(Base):
     default_licence: Mapped[str | None] = mapped_column(String(60))  # None: licences.DEFAULT
 
 
+class SampleChange(Base):
+    """Which samples each write changed (:func:`bump_generation` records them), so an index at an older
+    generation updates just those instead of rebuilding.  ``sample_id`` :data:`ALL_SAMPLES` marks a write
+    that changes every sample's facts (the default licence); only the newest :data:`CHANGES_KEPT`
+    generations are kept (an index older than that rebuilds)."""
+
+    __tablename__ = "sample_changes"
+
+    generation: Mapped[int] = mapped_column(Integer, primary_key=True)
+    sample_id: Mapped[str] = mapped_column(String(36), primary_key=True)  # no foreign key: deletions are kept
+
+
+#: :attr:`SampleChange.sample_id` of a change to every sample.
+ALL_SAMPLES = "*"
+#: Generations the change log keeps.
+CHANGES_KEPT = 10_000
+
+
 def sample_column(name: str) -> Any:
     """The mapped attribute of a registry column (``Sample.weight_gsm``), for queries: the registry's columns
     are added to :class:`Sample` when it is built, so the type checker cannot see them as class attributes."""
     return getattr(Sample, name)
 
 
-def bump_generation(session) -> None:
-    """Mark the catalogue changed, inside the caller's transaction."""
-    from sqlalchemy import update
+def bump_generation(session, samples: Iterable[str] | None) -> int:
+    """Mark the catalogue changed, inside the caller's transaction: a new generation, with the ids of the
+    ``samples`` the write changed (None: every sample) in the change log.  Returns the new generation.
+
+    The update comes first in a write's transaction, so the writer holds the catalogue's write lock from
+    there (:func:`selvedge.catalogue.store.lock_writes`) and generations are committed in order.
+    """
+    from sqlalchemy import delete, insert, select, update
 
     session.execute(update(CatalogueState).where(CatalogueState.id == 1).values(generation=CatalogueState.generation + 1))
+    generation = int(session.scalar(select(CatalogueState.generation).where(CatalogueState.id == 1)))
+    changed = [ALL_SAMPLES] if samples is None else sorted(set(samples))
+    if changed:
+        session.execute(insert(SampleChange), [{"generation": generation, "sample_id": i} for i in changed])
+    if generation % 100 == 0:  # now and then, not in every write
+        session.execute(delete(SampleChange).where(SampleChange.generation <= generation - CHANGES_KEPT))
+    return generation

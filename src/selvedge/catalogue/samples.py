@@ -69,7 +69,8 @@ def update_sample(session: Session, *, sample_id: str, changes: Mapping[str, Any
         valid[key] = {} if key == "extra" else registry.empty_value(registry[key])
     apply_fields(sample, valid, registry=registry)
     sample.updated_at = utc_now()  # also when only fibres or tags changed
-    bump_generation(session)
+    # The sample and any it was linked with as a colourway.
+    bump_generation(session, {sample.id, *(o.id for o in session.dirty if isinstance(o, Sample))})
     session.flush()
     session.commit()
     return get_sample(session, sample_id=sample_id)
@@ -115,7 +116,7 @@ def _delete_rows(catalogue: Catalogue, *, sample_id: str) -> bool:
         if sample is None:
             return False
         session.delete(sample)
-        bump_generation(session)
+        bump_generation(session, [sample_id])
     return True
 
 

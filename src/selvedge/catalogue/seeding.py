@@ -69,5 +69,5 @@ def add_metadata_sample(session: Session, metadata: Mapping[str, Any], *, colour
     apply_fields(sample, {k: v for k, v in fields.items() if k != "name"}, registry=registry)
     session.add(sample)
     session.flush()
-    bump_generation(session)
+    bump_generation(session, [sample.id])
     return sample.id

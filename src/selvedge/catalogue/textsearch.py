@@ -164,30 +164,68 @@ class _Slot:
         return self.name + _STEM
 
 
+def _targets(fields: Sequence[TextField], slots: Sequence[_Slot]) -> dict[str, tuple[str, str]]:
+    """Field name → its slot's (raw, stemmed) Tantivy fields: fields of one weight share a slot."""
+    by_weight = {(slot.boost, slot.colour): slot for slot in slots}
+    return {f.name: (by_weight[(f.boost, f.colour)].raw, by_weight[(f.boost, f.colour)].stem) for f in fields}
+
+
+def _document(doc_id: str, values: Mapping[str, str | Sequence[str] | None], targets: Mapping[str, tuple[str, str]],
+              ordinal: int) -> tantivy.Document:
+    """One document's Tantivy form: each value in its slot, raw and stemmed, and its ordinal."""
+    document = tantivy.Document()
+    add_text = tantivy.Document.add_text
+    for name, value in values.items():
+        target = targets.get(name)
+        if target is None:
+            raise ValueError(f"document {doc_id!r}: field {name!r} is not one of {list(targets)}")
+        if value is None:
+            continue
+        if not isinstance(value, str):
+            # One value per field (a position gap before the next field), a list's items joined: a third
+            # of the calls, at the cost of phrases across items of one list.
+            try:
+                value = "\n".join(value)
+            except TypeError:
+                raise ValueError(f"document {doc_id!r}: {name} holds something other than text") from None
+        if value:
+            if not value.isascii():
+                value = _clean(value)
+            add_text(document, target[0], value)
+            add_text(document, target[1], value)
+    document.add_unsigned(_ORD, ordinal)
+    return document
+
+
 class TextIndex:
     """A Tantivy index of documents held in memory; read-only once built, so safe for concurrent readers.
 
-    Build one with :meth:`build`.
+    Build one with :meth:`build`; :meth:`updated` makes the next one from it, changing only the documents
+    given (the one it was made from keeps answering from its own snapshot).
     """
 
-    def __init__(self, index: tantivy.Index, ids: list[str], fields: tuple[TextField, ...],
-                 slots: tuple[_Slot, ...]) -> None:
+    def __init__(self, index: tantivy.Index, ids: list[str | None], fields: tuple[TextField, ...],
+                 slots: tuple[_Slot, ...], *, fresh: bool = True, lexicon: _Lexicon | None = None,
+                 writer_lock: threading.Lock | None = None, ordinal: dict[str, int] | None = None) -> None:
         self._index = index
         self._schema = index.schema
         self._searcher = index.searcher()
-        self._ids = ids
-        self._ordinal = {doc_id: k for k, doc_id in enumerate(ids)}
+        self._ids = ids  # by ordinal; None where a document was replaced or removed
+        self._ordinal = ordinal if ordinal is not None else {
+            doc_id: k for k, doc_id in enumerate(ids) if doc_id is not None}
         self._fields = fields
         self._slots = slots
-        # One segment, filled in id order: Tantivy's doc numbers are then positions in ``ids`` and its
-        # ties (lower doc first) are already by id.  Otherwise read the stored position (never expected).
-        self._direct = self._searcher.num_segments <= 1
+        # Freshly built in one segment, filled in id order: Tantivy's doc numbers are then the ordinals and
+        # its ties (lower doc first) already by id.  After an update (or with several segments) the stored
+        # ordinal is read instead: merges renumber documents.
+        self._direct = fresh and self._searcher.num_segments <= 1
         self._colour_slots = {s.name for s in slots if s.colour} or {s.name for s in slots}
         self._raw, self._stem = _analyzer(stem=False), _analyzer(stem=True)
         self._analysis_lock = threading.Lock()
         self._analysed: dict[tuple[str, bool], tuple[str, ...]] = {}
         self._lexicon_lock = threading.Lock()
-        self._lexicon: _Lexicon | None = None
+        self._lexicon: _Lexicon | None = lexicon
+        self._writer_lock = writer_lock or threading.Lock()  # one writer of the Tantivy index at a time
 
     @classmethod
     def build(cls, documents: Iterable[tuple[str, Mapping[str, str | Sequence[str] | None]]], *,
@@ -207,51 +245,28 @@ class TextIndex:
         by_weight: dict[tuple[float, bool], _Slot] = {}
         for f in chosen:
             by_weight.setdefault((f.boost, f.colour), _Slot(f"s{len(by_weight)}", f.boost, f.colour))
-        slot_of = {f.name: by_weight[(f.boost, f.colour)] for f in chosen}
         builder = tantivy.SchemaBuilder()
         for slot in by_weight.values():
             builder.add_text_field(slot.raw, tokenizer_name="selvedge_raw")
             builder.add_text_field(slot.stem, tokenizer_name="selvedge_stem")
-        builder.add_unsigned_field(_ORD, fast=True)
+        builder.add_unsigned_field(_ORD, fast=True, indexed=True)  # indexed: an update deletes by it
         index = tantivy.Index(builder.build())
         index.register_tokenizer("selvedge_raw", _analyzer(stem=False))
         index.register_tokenizer("selvedge_stem", _analyzer(stem=True))
         rows = sorted(documents, key=lambda row: row[0])
-        ids = [str(sample_id) for sample_id, _ in rows]
+        ids: list[str | None] = [str(sample_id) for sample_id, _ in rows]
         for k in range(1, len(ids)):
             if ids[k] == ids[k - 1]:
                 raise ValueError(f"document id {ids[k]!r} is given twice")
-        # The loop below is most of the build (Tantivy indexes in its own thread meanwhile): kept lean.
-        targets = {f.name: (slot_of[f.name].raw, slot_of[f.name].stem) for f in chosen}
-        add_text = tantivy.Document.add_text
+        targets = _targets(chosen, tuple(by_weight.values()))
         # One indexing thread keeps one segment in insertion (id) order; the heap is an upper bound.
         # The heap is allocated up front: size it to the catalogue (Tantivy's floor is 15 MB per thread).
         heap = int(min(WRITER_HEAP_BYTES, max(MIN_WRITER_HEAP_BYTES, WRITER_HEAP_PER_DOCUMENT * len(ids))))
         writer = index.writer(heap_size=heap, num_threads=1)
         try:
+            # This loop is most of the build (Tantivy indexes in its own thread meanwhile): kept lean.
             for position, (sample_id, values) in enumerate(rows):
-                document = tantivy.Document()
-                for name, value in values.items():
-                    target = targets.get(name)
-                    if target is None:
-                        raise ValueError(f"document {sample_id!r}: field {name!r} is not one of {names}")
-                    if value is None:
-                        continue
-                    if not isinstance(value, str):
-                        # One value per field (a position gap before the next field), a list's items
-                        # joined: a third of the calls, at the cost of phrases across items of one list.
-                        try:
-                            value = "\n".join(value)
-                        except TypeError:
-                            raise ValueError(f"document {sample_id!r}: {name} holds something other than text") \
-                                from None
-                    if value:
-                        if not value.isascii():
-                            value = _clean(value)
-                        add_text(document, target[0], value)
-                        add_text(document, target[1], value)
-                document.add_unsigned(_ORD, position)
-                writer.add_document(document)
+                writer.add_document(_document(str(sample_id), values, targets, position))
         except BaseException:
             writer.rollback()
             raise
@@ -260,10 +275,69 @@ class TextIndex:
         index.reload()
         return cls(index, ids, chosen, tuple(by_weight.values()))
 
+    def updated(self, documents: Iterable[tuple[str, Mapping[str, str | Sequence[str] | None]]], *,
+                removed: Iterable[str] = ()) -> TextIndex:
+        """A new index with ``documents`` added (replacing any of the same id) and the ``removed`` ids gone.
+
+        This index is left as it was, answering from its own snapshot, so readers holding it are not
+        disturbed; the new one shares the Tantivy index (one segment more, merged by Tantivy in time).
+        Updates of one index are one at a time.  Removing an id it does not hold is not an error.
+
+        Raises
+        ------
+        ValueError
+            As :meth:`build`: a document id twice, a field not in the index, a value that is not text.
+        """
+        rows = sorted(((str(i), v) for i, v in documents), key=lambda row: row[0])
+        for k in range(1, len(rows)):
+            if rows[k][0] == rows[k - 1][0]:
+                raise ValueError(f"document id {rows[k][0]!r} is given twice")
+        targets = _targets(self._fields, self._slots)
+        with self._writer_lock:
+            ids, ordinal = list(self._ids), dict(self._ordinal)
+            writer = self._index.writer(heap_size=MIN_WRITER_HEAP_BYTES, num_threads=1)
+            try:
+                for doc_id in {*map(str, removed), *(i for i, _ in rows)}:
+                    old = ordinal.pop(doc_id, None)
+                    if old is not None:
+                        ids[old] = None
+                        writer.delete_documents_by_query(tantivy.Query.term_query(self._schema, _ORD, old))
+                for doc_id, values in rows:
+                    ordinal[doc_id] = len(ids)
+                    ids.append(doc_id)
+                    writer.add_document(_document(doc_id, values, targets, ordinal[doc_id]))
+            except BaseException:
+                writer.rollback()
+                raise
+            writer.commit()
+            writer.wait_merging_threads()
+            self._index.reload()
+            lexicon = self._lexicon
+            if lexicon is not None:
+                lexicon = lexicon.with_words(self._words(values for _, values in rows))
+            return TextIndex(self._index, ids, self._fields, self._slots, fresh=False, lexicon=lexicon,
+                             writer_lock=self._writer_lock, ordinal=ordinal)
+
+    def positions(self, position: Mapping[str, int]) -> np.ndarray:
+        """Each ordinal's position in a caller's ordering of the ids (``position``: id → position); -1 for
+        ordinals an update replaced or removed."""
+        return np.fromiter((position.get(i, -1) if i is not None else -1 for i in self._ids), np.int64,
+                           len(self._ids))
+
+    def _words(self, documents: Iterable[Mapping[str, str | Sequence[str] | None]]) -> set[str]:
+        """The words of ``documents`` as the suggestions' word list keeps them."""
+        words: set[str] = set()
+        with self._analysis_lock:
+            for values in documents:
+                for value in values.values():
+                    for text in ([value] if isinstance(value, str) else value or ()):
+                        words.update(w for w in self._raw.analyze(_clean(text)) if w.isalpha() and len(w) >= 2)
+        return words
+
     @property
     def size(self) -> int:
         """Documents indexed."""
-        return len(self._ids)
+        return len(self._ordinal)
 
     @property
     def fields(self) -> tuple[TextField, ...]:
@@ -283,7 +357,7 @@ class TextIndex:
         return found
 
     def _idf(self, doc_freq: int) -> float:
-        n = len(self._ids)
+        n = len(self._ordinal)
         return math.log(1 + (n - doc_freq + 0.5) / (doc_freq + 0.5))
 
     def _present(self, field: str, terms: tuple[str, ...]) -> list[int] | None:
@@ -376,9 +450,12 @@ class TextIndex:
         """
         if limit is not None and limit < 1:
             raise ValueError(f"limit must be at least 1, got {limit}")
-        ordinals, scores = self._ranked(query, fuzzy=fuzzy, prefix=prefix, limit=limit)
+        ordinals, scores = self._ranked(query, fuzzy=fuzzy, prefix=prefix, limit=limit if self._direct else None)
         ids = self._ids
-        return {ids[k]: score for k, score in zip(ordinals.tolist(), scores.tolist(), strict=True)}
+        ranked = [(str(ids[k]), score) for k, score in zip(ordinals.tolist(), scores.tolist(), strict=True)]
+        if not self._direct:  # ordinals are no longer in id order: ties by id here
+            ranked = sorted(ranked, key=lambda item: (-item[1], item[0]))[:limit]
+        return dict(ranked)
 
     def search_ordinals(self, query: AnalysedQuery, *, fuzzy: Policy = "unknown",
                         prefix: Policy = "unknown") -> tuple[np.ndarray, np.ndarray]:
@@ -388,12 +465,13 @@ class TextIndex:
 
     def _ranked(self, query: AnalysedQuery, *, fuzzy: Policy, prefix: Policy,
                 limit: int | None) -> tuple[np.ndarray, np.ndarray]:
-        """(ordinals, scores) of the matches, best first, ties by ordinal (which is id order)."""
+        """(ordinals, scores) of the matches, best first, ties by ordinal (id order in a fresh index)."""
         if fuzzy not in ("unknown", "always", "never") or prefix not in ("unknown", "always", "never"):
             raise ValueError(f"fuzzy and prefix are 'unknown', 'always' or 'never', got {fuzzy!r}, {prefix!r}")
-        size = len(self._ids)
+        size = len(self._ordinal)
         if not query.groups:
-            everything = np.arange(size if limit is None else min(limit, size), dtype=np.int64)
+            everything = np.fromiter(self._ordinal.values(), np.int64, len(self._ordinal))
+            everything = np.sort(everything)[:limit]
             return everything, np.zeros(len(everything))
         parts = []
         for group in query.groups:
@@ -424,8 +502,8 @@ class TextIndex:
         self._lexicon_now()
 
     @property
-    def ids(self) -> list[str]:
-        """The documents' ids, in ordinal order."""
+    def ids(self) -> list[str | None]:
+        """The documents' ids by ordinal (None where a document was replaced or removed by an update)."""
         return list(self._ids)
 
     # -- suggestions ------------------------------------------------------------------------------------
@@ -525,11 +603,24 @@ def _vocabulary_lexicon(vocabulary: QueryVocabulary) -> _Lexicon:
 class _Lexicon:
     """Every indexed word, in a small Tantivy index of its own, to find the words near a typed one."""
 
-    def __init__(self, index: tantivy.Index, terms: list[tuple[str, int]]) -> None:
+    def __init__(self, index: tantivy.Index, terms: list[tuple[str, int]], *, extra: _Lexicon | None = None,
+                 known: frozenset[str] | None = None) -> None:
+        self._index = index
         self._schema = index.schema
         self._searcher = index.searcher()
         self._terms = terms
         self._direct = self._searcher.num_segments <= 1  # doc numbers are positions in ``terms``
+        self._known = known if known is not None else frozenset(term for term, _ in terms)
+        self._extra = extra  # words documents brought since this list was built
+
+    def with_words(self, words: set[str]) -> _Lexicon:
+        """This list and ``words`` (words an update brought; each counts as one document)."""
+        extra_terms = dict(self._extra._terms) if self._extra is not None else {}
+        new = {w for w in words if w not in self._known and w not in extra_terms}
+        if not new:
+            return self
+        extra = _Lexicon.of_terms({**extra_terms, **dict.fromkeys(new, 1)})
+        return _Lexicon(self._index, self._terms, extra=extra, known=self._known)
 
     @classmethod
     def build(cls, searcher: tantivy.Searcher, fields: Sequence[str]) -> _Lexicon:
@@ -549,7 +640,7 @@ class _Lexicon:
         builder = tantivy.SchemaBuilder()
         builder.add_text_field("term", stored=True, tokenizer_name="raw")
         index = tantivy.Index(builder.build())
-        writer = index.writer(heap_size=50_000_000, num_threads=1)
+        writer = index.writer(heap_size=max(MIN_WRITER_HEAP_BYTES, min(50_000_000, 500 * len(terms))), num_threads=1)
         for term, _ in terms:
             document = tantivy.Document()
             document.add_text("term", term)
@@ -561,8 +652,9 @@ class _Lexicon:
 
     def near(self, word: str, *, max_edits: int) -> list[tuple[str, int, int]]:
         """Indexed words within ``max_edits`` of ``word``: (term, edits, -frequency)."""
+        extra = self._extra.near(word, max_edits=max_edits) if self._extra is not None else []
         if not self._terms:
-            return []
+            return extra
         found = []
         for distance in range(1, max_edits + 1):  # nearest first: a longer reach only if nothing is nearer
             query = tantivy.Query.fuzzy_term_query(self._schema, "term", word, distance=distance,
@@ -575,4 +667,4 @@ class _Lexicon:
                     found.append((term, distance, -count))
             if found:
                 break
-        return found
+        return found + extra

@@ -126,14 +126,17 @@ def sample_summary(request: Request, card: SampleCard, *, distance: float | None
     return models.similar(**body, score=round(float(score), 6)) if score is not None else models.summary(**body)
 
 
-def summary_data(base: str, card: SampleCard, index_cache: dict, registry: FieldRegistry) -> dict:
+def summary_data(base: str, card: SampleCard, per_sample: dict, registry: FieldRegistry) -> dict:
     """A result card as plain data, the shape of :func:`sample_summary` without ``colour_distance``;
-    made once per card and index (``index_cache``: the index's ``derived``) and shared by every answer."""
-    key = ("card", base, card.id)
-    found = index_cache.get(key)
-    if found is None:
-        found = index_cache[key] = sample_summary_base(base, card, registry)
-    return found
+    made once per card (``per_sample``: the index's, kept by its updates for unchanged samples) and
+    shared by every answer."""
+    own = per_sample.get(card.id)
+    if own is None:
+        own = per_sample.setdefault(card.id, {})
+    found = own.get(("card", base))
+    if found is None or found[0] is not card:
+        found = own[("card", base)] = (card, sample_summary_base(base, card, registry))
+    return found[1]
 
 
 def sample_summary_base(base: str, card: SampleCard, registry: FieldRegistry) -> dict:

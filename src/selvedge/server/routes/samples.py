@@ -132,7 +132,7 @@ def _search_route(router: APIRouter, registry: FieldRegistry) -> None:
         base = present.root(request)
         data = []
         for card in result.items:
-            summary = present.summary_data(base, card, index.derived, registry)
+            summary = present.summary_data(base, card, index.per_sample, registry)
             distance = result.distances.get(card.id)
             if distance is not None and math.isfinite(distance):
                 summary = {**summary, "colour_distance": round(distance, 3)}
