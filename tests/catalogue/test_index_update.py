@@ -16,7 +16,14 @@ from sqlalchemy import delete, select
 
 from selvedge.catalogue import samples as sample_access
 from selvedge.catalogue import search as catalogue_search
-from selvedge.catalogue.index import CatalogueIndex, build_index, change_key, changes_since, refresh_index
+from selvedge.catalogue.index import (
+    CatalogueIndex,
+    IndexCache,
+    build_index,
+    change_key,
+    changes_since,
+    refresh_index,
+)
 from selvedge.catalogue.ingest import ingest_capture
 from selvedge.catalogue.licences import set_default_licence
 from selvedge.catalogue.models import ALL_SAMPLES, SampleChange
@@ -188,3 +195,17 @@ def test_many_changes_rebuild_and_nothing_changed_is_the_same_index(corpus):
     updated, built = _refreshed(catalogue, index)
     assert updated.updates == 0
     _assert_same(updated, built)
+
+
+def test_the_cache_updates_and_prepares_each_index_before_swapping_it_in(corpus):
+    catalogue, ids = corpus
+    cache = IndexCache()
+    prepared: list[tuple[int, int, bool]] = []
+    cache.prepare = lambda index: prepared.append((index.generation, index.updates, cache.index is index))
+    with catalogue.session() as session:
+        first = cache.get(session)
+    with catalogue.session() as session:
+        sample_access.update_sample(session, sample_id=ids[0], changes={"name": "Zebra prepared"})
+    second = cache.rebuild(catalogue.session)
+    assert cache.index is second and second.updates == 1 and second.generation == first.generation + 1
+    assert prepared == [(first.generation, 0, False), (second.generation, 1, False)]  # before each swap

@@ -42,7 +42,7 @@ from selvedge.catalogue.searchwords import text_fields
 from selvedge.catalogue.textsearch import TextIndex
 
 __all__ = ["TEXT_CACHE_SIZE", "CatalogueIndex", "Codes", "FibreShare", "IndexCache", "Pairs", "SampleCard",
-           "build_index", "change_key", "changes_since", "current_index", "index_cache", "read_generation",
+           "build_index", "change_key", "changes_since", "current_index", "engine_index_cache", "index_cache", "read_generation",
            "refresh_index", "update_index"]
 
 #: Full-text results remembered per catalogue generation (typing a query repeats its prefixes).
@@ -154,6 +154,32 @@ class CatalogueIndex:
             values = self.single[name].values
             result[name] = [(values[k], int(c)) for k, c in zip(order.tolist(), own[order].tolist(), strict=True)]
         return result
+
+    def multi_counts(self, facets: Sequence[str], mask: np.ndarray) -> dict[str, list[tuple[str, int]]]:
+        """:meth:`counts` of several multi-valued facets over one mask, in one pass (their pairs stacked
+        with offsets, one gather and one ``bincount``)."""
+        key = ("pairs", tuple(facets))
+        stacked = self.derived.get(key)
+        if stacked is None:
+            offsets, owners, values, start = [], [], [], 0
+            for name in facets:
+                entry = self.multi[name]
+                owners.append(entry.positions)
+                values.append(entry.codes.astype(np.int64) + start)
+                offsets.append((start, len(entry.values)))
+                start += len(entry.values)
+            stacked = self.derived[key] = (np.concatenate(owners) if owners else np.zeros(0, np.int64),
+                                           np.concatenate(values) if values else np.zeros(0, np.int64), offsets, start)
+        positions, codes, offsets, total = stacked
+        counts = np.bincount(codes[mask[positions]], minlength=total)
+        return {name: self._ranked_counts(self.multi[name].values, counts[start : start + size])
+                for name, (start, size) in zip(facets, offsets, strict=True)}
+
+    @staticmethod
+    def _ranked_counts(values: list[str], counts: np.ndarray) -> list[tuple[str, int]]:
+        present = np.flatnonzero(counts)
+        order = present[np.lexsort((present, -counts[present]))]  # most first; values are sorted, so ties by value
+        return [(values[k], int(c)) for k, c in zip(order.tolist(), counts[order].tolist(), strict=True)]
 
     def counts(self, facet: str, mask: np.ndarray) -> list[tuple[str, int]]:
         """(value, samples) for the samples in ``mask``, most first."""
@@ -274,6 +300,10 @@ class IndexCache:
         self.registry = registry
         self._lock = threading.Lock()
         self._index: CatalogueIndex | None = None
+        #: Run on each new index before it is swapped in, in the building thread: what readers would
+        #: otherwise derive on first use (the server's result cards) is made there, off the event loop,
+        #: and frozen with the index (so the garbage collector never rescans it).
+        self.prepare: Callable[[CatalogueIndex], None] | None = None
 
     @property
     def index(self) -> CatalogueIndex | None:
@@ -288,7 +318,7 @@ class IndexCache:
             return index
         with self._lock:
             if self._index is None or self._index.key != key:
-                self._swap(refresh_index(session, self._index, key, registry=self.registry))
+                self._swap(self._prepared(refresh_index(session, self._index, key, registry=self.registry)))
             assert self._index is not None
             return self._index
 
@@ -304,12 +334,17 @@ class IndexCache:
                 current = self._index
                 if current is not None and current.key[0] == key[0] and current.generation >= int(key[1] or 0):
                     return current
-                built = refresh_index(session, current, key, registry=self.registry)
+                built = self._prepared(refresh_index(session, current, key, registry=self.registry))
             if _TEST_GATE is not None:
                 while not os.path.exists(_TEST_GATE):
                     time.sleep(0.02)
             self._swap(built)
             return built
+
+    def _prepared(self, index: CatalogueIndex) -> CatalogueIndex:
+        if self.prepare is not None:
+            self.prepare(index)
+        return index
 
     def _swap(self, index: CatalogueIndex) -> None:
         self._index = index
@@ -331,6 +366,11 @@ def index_cache(url: str, registry: FieldRegistry = FIELDS) -> IndexCache:
         if key not in _caches:
             _caches[key] = IndexCache(registry)
         return _caches[key]
+
+
+def engine_index_cache(engine: Engine, registry: FieldRegistry = FIELDS) -> IndexCache:
+    """:func:`index_cache` of the catalogue ``engine`` opens."""
+    return index_cache(_url_key(engine), registry)
 
 
 def current_index(session: Session, registry: FieldRegistry = FIELDS) -> CatalogueIndex:

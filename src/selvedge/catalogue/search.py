@@ -334,8 +334,8 @@ def search(session: Session | None, query: SearchQuery, *, index: CatalogueIndex
     facets: dict[str, list[tuple[str, int]]] = {}
     if query.facets:
         # A facet without a filter of its own is counted over the search's matches (those in one pass).
-        unfiltered = [name for name in index.single if name not in masks]
-        counted = index.single_counts(unfiltered, matching)
+        counted = {**index.single_counts([name for name in index.single if name not in masks], matching),
+                   **index.multi_counts([name for name in index.multi if name not in masks], matching)}
         for name in (*index.single, *index.multi):
             facets[name] = counted[name] if name in counted else index.counts(
                 name, _combine(index, masks, skip=name) if name in masks else matching)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import functools
 from collections.abc import AsyncIterator
 
 from fastapi import FastAPI, Request
@@ -13,10 +14,10 @@ from starlette.types import ASGIApp
 import selvedge
 from selvedge.catalogue.fields import FIELDS, FieldRegistry
 from selvedge.catalogue import search
-from selvedge.catalogue.index import current_index
+from selvedge.catalogue.index import current_index, engine_index_cache
 from selvedge.catalogue.store import open_catalogue
 from selvedge.errors import InputError
-from selvedge.server import errors
+from selvedge.server import errors, present
 from selvedge.server.errors import ApiError
 from selvedge.server.headers import SecurityHeaders, policy_table
 from selvedge.server.openapi import install_docs
@@ -114,6 +115,9 @@ def create_app(settings: Settings | None = None, *, fields: FieldRegistry = FIEL
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         catalogue = open_catalogue(settings.catalogue, url=settings.database_url, fields=fields)
         app.state.catalogue = catalogue
+        # Result cards for the app's own root (a proxy prefix adds its own cards on first use).
+        engine_index_cache(catalogue.engine, fields).prepare = functools.partial(
+            present.prepare_cards, base=present.ROOT_BASE, registry=fields)
         with catalogue.session() as session:
             search.warm_up(current_index(session, fields))  # build the search index now, not on the first visitor's request
         try:

@@ -13,7 +13,7 @@ from pydantic import BaseModel
 
 from selvedge.catalogue import colournames, licences
 from selvedge.catalogue.fields import FIELDS, Bucket, Field, FieldRegistry
-from selvedge.catalogue.index import SampleCard
+from selvedge.catalogue.index import CatalogueIndex, SampleCard
 from selvedge.catalogue.models import Sample, SampleFile
 from selvedge.catalogue.rows import sample_fields
 from selvedge.server import schemas
@@ -23,6 +23,10 @@ FILES_PREFIX = "/files"
 #: Roles of the files made for downloads (per-map levels, texture parts): GET …/downloads lists them.
 DOWNLOAD_PREFIX = "download/"
 SAMPLES_PREFIX = "/api/samples"
+
+
+#: :func:`root` of an app served at the root of its host (no proxy prefix).
+ROOT_BASE = ""
 
 
 def root(request: Request) -> str:
@@ -139,6 +143,13 @@ def summary_data(base: str, card: SampleCard, per_sample: dict, registry: FieldR
     return found[1]
 
 
+def prepare_cards(index: CatalogueIndex, *, base: str, registry: FieldRegistry) -> None:
+    """Make :func:`summary_data` of every card of ``index`` not yet made (an update's changed samples; all,
+    after a build): run by the index cache in its building thread."""
+    for card in index.cards:
+        summary_data(base, card, index.per_sample, registry)
+
+
 def sample_summary_base(base: str, card: SampleCard, registry: FieldRegistry) -> dict:
     """A result card as plain data (the registry's card fields, colour, thumbnail, link; no distance)."""
     values: dict = {}
@@ -176,11 +187,23 @@ def facets_data(raw: Mapping[str, Sequence[tuple[str, int]]], selected: Mapping[
             continue
         spec = registry.by_facet[name]
         chosen = {v.lower() for v in selected.get(name, ())}
-        shown = spec.shown
+        labels = _labels(spec)
         result[name] = {"parameter": name, "label": spec.label, "values": [
-            {"value": v, "label": shown(v), "count": c, "selected": v.lower() in chosen, "min": None, "max": None}
+            {"value": v, "label": labels.get(v) or labels.setdefault(v, spec.shown(v)), "count": c,
+             "selected": v.lower() in chosen if chosen else False, "min": None, "max": None}
             for v, c in values]}
     return result
+
+
+#: Facet value → label, per field: a search answer labels a few hundred values, the same ones each time.
+_facet_labels: dict[int, tuple[Field, dict[str, str]]] = {}
+
+
+def _labels(spec: Field) -> dict[str, str]:
+    found = _facet_labels.get(id(spec))
+    if found is None or found[0] is not spec:
+        found = _facet_labels[id(spec)] = (spec, {})
+    return found[1]
 
 
 def similar_sample(request: Request, card: SampleCard, score: float, *, registry: FieldRegistry = FIELDS) -> BaseModel:
