@@ -259,5 +259,19 @@ def patch(index: Any, read: dict[str, SampleEntry], changed: set[str]) -> dict[s
         "id_array": id_array,
         "created": created,
         "name_keys": name_keys,
-        **_orders(id_array, created, name_keys),
+        **_patched_orders(index, layout, id_array, created, name_keys),
+    }
+
+
+def _patched_orders(index: Any, layout: _Layout, ids: np.ndarray, created: np.ndarray,
+                    name_keys: np.ndarray) -> dict[str, np.ndarray]:
+    """The sort orders, re-sorted only when what they sort by changed (an edit seldom renames)."""
+    if not layout.same_rows:
+        return _orders(ids, created, name_keys)
+    rows = layout.rows
+    return {
+        "created_order": index.created_order if np.array_equal(created[rows], index.created[rows])
+        else np.lexsort((ids, created)),
+        "name_order": index.name_order if np.array_equal(name_keys[rows], index.name_keys[rows])
+        else np.lexsort((ids, name_keys)).astype(np.int64),
     }

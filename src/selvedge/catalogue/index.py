@@ -24,6 +24,7 @@ import gc
 import os
 import threading
 import time
+import weakref
 from collections.abc import Callable, Sequence
 from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
@@ -42,8 +43,8 @@ from selvedge.catalogue.searchwords import text_fields
 from selvedge.catalogue.textsearch import TextIndex
 
 __all__ = ["TEXT_CACHE_SIZE", "CatalogueIndex", "Codes", "FibreShare", "IndexCache", "Pairs", "SampleCard",
-           "build_index", "change_key", "changes_since", "current_index", "engine_index_cache", "index_cache", "read_generation",
-           "refresh_index", "update_index"]
+           "build_index", "change_key", "changes_since", "current_index", "engine_index_cache", "index_cache",
+           "read_generation", "refresh_index", "release_generation_reader", "update_index"]
 
 #: Full-text results remembered per catalogue generation (typing a query repeats its prefixes).
 TEXT_CACHE_SIZE = 256
@@ -212,15 +213,55 @@ def change_key(session: Session) -> tuple:
 _GENERATION_SQL = "SELECT generation FROM catalogue_state WHERE id = 1"
 
 
-def read_generation(engine: Engine) -> tuple[str, int]:
-    """:func:`change_key` from the engine: one plain statement on a pooled connection, returned at once.
+class _GenerationReaders(threading.local):
+    """Per thread, a database connection of its own for :func:`read_generation`, by engine (weakly: a
+    dropped engine takes its connection with it)."""
 
-    The server asks this before every search; as SQL text it skips the ORM's statement compilation
-    (a third of a millisecond each time).
+    def __init__(self) -> None:
+        self.connections: weakref.WeakKeyDictionary[Engine, Any] = weakref.WeakKeyDictionary()
+
+
+_readers = _GenerationReaders()
+
+
+def read_generation(engine: Engine) -> tuple[str, int]:
+    """:func:`change_key` from the engine: one plain statement on a connection this thread keeps for it.
+
+    The server asks this before every search: on a kept connection it costs a statement (~15 µs on
+    SQLite) instead of a pool checkout, its liveness ping and the ORM's compilation (~0.5 ms under load).
+    The transaction the driver opens is ended at once, so the next read sees the latest commit and
+    PostgreSQL never holds an idle transaction.  A connection that fails is dropped and the read tried
+    once on a new one (a restarted database server).
     """
-    with engine.connect() as connection:
-        generation = connection.exec_driver_sql(_GENERATION_SQL).scalar()
-    return (_url_key(engine), int(generation or 0))
+    for attempt in (0, 1):
+        connection = _readers.connections.get(engine)
+        if connection is None:
+            connection = _readers.connections[engine] = engine.raw_connection()
+        try:
+            cursor = connection.cursor()
+            try:
+                cursor.execute(_GENERATION_SQL)
+                row = cursor.fetchone()
+            finally:
+                cursor.close()
+            connection.rollback()
+            return (_url_key(engine), int(row[0] or 0) if row else 0)
+        except engine.dialect.loaded_dbapi.Error:
+            _readers.connections.pop(engine, None)
+            try:
+                connection.invalidate()
+            except Exception:  # noqa: BLE001 - already broken; the new connection is what matters
+                pass
+            if attempt:
+                raise
+    raise AssertionError("unreachable")
+
+
+def release_generation_reader(engine: Engine) -> None:
+    """Return this thread's :func:`read_generation` connection for ``engine`` (before disposing of it)."""
+    connection = _readers.connections.pop(engine, None)
+    if connection is not None:
+        connection.close()
 
 
 @functools.lru_cache(maxsize=16)

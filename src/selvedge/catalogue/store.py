@@ -336,6 +336,9 @@ class Catalogue:
 
     def close(self) -> None:
         if not self._closed:
+            from selvedge.catalogue.index import release_generation_reader
+
+            release_generation_reader(self.engine)
             self.engine.dispose()
             self._closed = True
 
