@@ -1,14 +1,16 @@
 """Dependencies the routes declare: settings, the open catalogue, a database session, the search index,
 the write token.
 
-The search index (:mod:`selvedge.catalogue.index`) is rebuilt off the event loop
--------------------------------------------------------------------------------
+The search index (:mod:`selvedge.catalogue.index`) is refreshed off the event loop
+---------------------------------------------------------------------------------
 
-A write bumps the catalogue's generation; the next search (or similar-samples request) in each process
-reads that generation (one indexed read, as every search does) and, finding its index older, starts a
-rebuild in a worker thread — one per process at a time; a rebuild already running is joined, and one
-asked for during it (a write that came after it took its snapshot) runs right after it, so no write is
-left out.  The finished index is swapped in with one assignment.  Meanwhile:
+A write bumps the catalogue's generation and records the samples it changed; the next search (or
+similar-samples request) in each process reads that generation (one indexed read, as every search does)
+and, finding its index older, starts a refresh in a worker thread: the index updated with just the
+changed samples (tens of milliseconds), or rebuilt when the change log cannot say (seconds on a large
+catalogue).  One refresh per process at a time; one already running is joined, and one asked for during
+it (a write that came after it took its snapshot) runs right after it, so no write is left out.  The
+finished index is swapped in with one assignment.  Meanwhile:
 
 * a search that finds the index behind waits for the rebuild up to :data:`FRESH_WAIT_S` — awaiting, so
   the event loop serves everything else — and past that answers from the previous index: it is stale by
