@@ -165,6 +165,22 @@ class _Slot:
         return self.name + _STEM
 
 
+class _SharedWriter:
+    """The writer that the updates of one Tantivy index share, one update at a time (``lock``), kept open
+    between them: Tantivy merges the segments updates leave in its own threads, and an update never
+    waits for a merge (one may take a tenth of a second)."""
+
+    def __init__(self, index: tantivy.Index) -> None:
+        self.lock = threading.Lock()
+        self._index = index
+        self._writer: tantivy.IndexWriter | None = None
+
+    def open(self) -> tantivy.IndexWriter:
+        if self._writer is None:
+            self._writer = self._index.writer(heap_size=MIN_WRITER_HEAP_BYTES, num_threads=1)
+        return self._writer
+
+
 def _targets(fields: Sequence[TextField], slots: Sequence[_Slot]) -> dict[str, tuple[str, str]]:
     """Field name → its slot's (raw, stemmed) Tantivy fields: fields of one weight share a slot."""
     by_weight = {(slot.boost, slot.colour): slot for slot in slots}
@@ -207,7 +223,7 @@ class TextIndex:
 
     def __init__(self, index: tantivy.Index, ids: list[str | None], fields: tuple[TextField, ...],
                  slots: tuple[_Slot, ...], *, fresh: bool = True, lexicon: _Lexicon | None = None,
-                 writer_lock: threading.Lock | None = None, ordinal: dict[str, int] | None = None) -> None:
+                 writer: _SharedWriter | None = None, ordinal: dict[str, int] | None = None) -> None:
         self._index = index
         self._schema = index.schema
         self._searcher = index.searcher()
@@ -226,7 +242,7 @@ class TextIndex:
         self._analysed: dict[tuple[str, bool], tuple[str, ...]] = {}
         self._lexicon_lock = threading.Lock()
         self._lexicon: _Lexicon | None = lexicon
-        self._writer_lock = writer_lock or threading.Lock()  # one writer of the Tantivy index at a time
+        self._writer = writer or _SharedWriter(index)
 
     @classmethod
     def build(cls, documents: Iterable[tuple[str, Mapping[str, str | Sequence[str] | None]]], *,
@@ -294,9 +310,9 @@ class TextIndex:
             if rows[k][0] == rows[k - 1][0]:
                 raise ValueError(f"document id {rows[k][0]!r} is given twice")
         targets = _targets(self._fields, self._slots)
-        with self._writer_lock:
+        with self._writer.lock:
             ids, ordinal = list(self._ids), dict(self._ordinal)
-            writer = self._index.writer(heap_size=MIN_WRITER_HEAP_BYTES, num_threads=1)
+            writer = self._writer.open()
             try:
                 for doc_id in {*map(str, removed), *(i for i, _ in rows)}:
                     old = ordinal.pop(doc_id, None)
@@ -310,14 +326,13 @@ class TextIndex:
             except BaseException:
                 writer.rollback()
                 raise
-            writer.commit()
-            writer.wait_merging_threads()
+            writer.commit()  # merges run on in Tantivy's threads; this update does not wait for them
             self._index.reload()
             lexicon = self._lexicon
             if lexicon is not None:
                 lexicon = lexicon.with_words(self._words(values for _, values in rows))
             return TextIndex(self._index, ids, self._fields, self._slots, fresh=False, lexicon=lexicon,
-                             writer_lock=self._writer_lock, ordinal=ordinal)
+                             writer=self._writer, ordinal=ordinal)
 
     def positions(self, position: Mapping[str, int]) -> np.ndarray:
         """Each ordinal's position in a caller's ordering of the ids (``position``: id → position); -1 for

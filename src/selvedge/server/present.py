@@ -146,8 +146,10 @@ def summary_data(base: str, card: SampleCard, per_sample: dict, registry: FieldR
 def prepare_cards(index: CatalogueIndex, *, base: str, registry: FieldRegistry) -> None:
     """Make :func:`summary_data` of every card of ``index`` not yet made (an update's changed samples; all,
     after a build): run by the index cache in its building thread."""
+    made = index.per_sample
     for card in index.cards:
-        summary_data(base, card, index.per_sample, registry)
+        if card.id not in made:  # after an update, only the samples it changed
+            summary_data(base, card, made, registry)
 
 
 def sample_summary_base(base: str, card: SampleCard, registry: FieldRegistry) -> dict:
