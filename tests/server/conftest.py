@@ -105,7 +105,9 @@ def _start(root: Path, port: int, log: Path, extra_env: dict[str, str] | None = 
         return subprocess.Popen(_command(root, port, workers), env=env, stdout=handle, stderr=subprocess.STDOUT)
 
 
-def _wait_ready(process: subprocess.Popen, url: str, log: Path, timeout: float = 30.0) -> None:
+def _wait_ready(process: subprocess.Popen, url: str, log: Path, timeout: float = 90.0) -> None:
+    # A bound on the wait, not a speed test: a start with two workers, each building its index, on a
+    # machine busy with other test workers can take most of a minute.
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if process.poll() is not None:
