@@ -15,7 +15,7 @@ from .conftest import STILL, TIMEOUT_MS, luminance
 
 def test_sample_page_shows_the_sample_and_draws_it(viewer, site):
     sample = site.samples["twill"]
-    viewer.open("twill", **STILL)
+    viewer.open("twill", stats=1, **STILL)  # the frame-time readout is shown only with ?stats=1
     page = viewer.page
 
     # Loading, a first frame from small map levels, then the full-resolution maps; never an error.

@@ -1,4 +1,6 @@
+import { FRONT_MAX_SLANT } from '../viewer/controls/lightArcball.js';
 import { MODEL_NAMES } from '../viewer/models/catalogueModels.js';
+import { maxSlantFor } from '../viewer/state/backLighting.js';
 import {
 	FLEX_NAMES, LIGHT_KINDS, SHADINGS, SPIN_TARGETS, VIEW_STATE_RANGES, defaultViewState, type ViewState,
 } from '../viewer/state/ViewState.js';
@@ -12,6 +14,14 @@ const LABELS: Record<string, string> = {
 };
 
 interface Slider { key: keyof ViewState; label: string; min: number; max: number; step: number; unit: string }
+
+/** The fields that clamp (or wrap) what is typed and say so beside themselves. */
+const NOTED: readonly string[] = [ 'tilt', 'slant' ];
+
+export interface ViewSettingsFormOptions {
+	/** Called when the back-lighting checkbox changes (after the viewer has been told). */
+	onBackLighting?: ( on: boolean ) => void;
+}
 
 const SLIDERS: Slider[] = [
 	{ key: 'tilt', label: 'Light tilt', min: 0, max: 360, step: 1, unit: '°' },
@@ -37,11 +47,13 @@ export class ViewSettingsForm {
 
 	private readonly form: HTMLFormElement;
 	private readonly viewer: Viewer;
+	private readonly onBackLighting: ( on: boolean ) => void;
 
-	constructor( form: HTMLFormElement, viewer: Viewer ) {
+	constructor( form: HTMLFormElement, viewer: Viewer, options: ViewSettingsFormOptions = {} ) {
 
 		this.form = form;
 		this.viewer = viewer;
+		this.onBackLighting = options.onBackLighting ?? ( () => undefined );
 		form.innerHTML = `
 			<fieldset><legend>Model and shading</legend>
 				${ select( 'model', 'Model', MODEL_NAMES ) }
@@ -52,7 +64,9 @@ export class ViewSettingsForm {
 				${ select( 'light', 'Kind', LIGHT_KINDS ) }
 				<label>Colour <input type="color" name="color"></label>
 				${ SLIDERS.map( ( s ) => `<label>${ s.label } <input type="range" name="${ s.key }" min="${ s.min }" max="${ s.max }" step="${ s.step }">
-					<input type="number" name="${ s.key }-value" min="${ s.min }" max="${ s.max }" step="${ s.step }" aria-label="${ s.label }${ s.unit ? ` (${ s.unit })` : '' }"></label>` ).join( '' ) }
+					<input type="number" name="${ s.key }-value" min="${ s.min }" max="${ s.max }" step="${ s.step }" aria-label="${ s.label }${ s.unit ? ` (${ s.unit })` : '' }">${ NOTED.includes( s.key ) ? `
+					<small class="field-note" data-note="${ s.key }" role="status" hidden></small>` : '' }</label>` ).join( '' ) }
+				<label><input type="checkbox" name="backLight"> Allow back-lighting (the light may go behind the fabric)</label>
 			</fieldset>
 			<fieldset><legend>Motion</legend>
 				<div role="radiogroup" aria-label="A drag moves">
@@ -62,9 +76,7 @@ export class ViewSettingsForm {
 				${ select( 'spin', 'Auto-rotate', SPIN_TARGETS ) }
 				<label><input type="checkbox" name="inertia"> Inertia after a drag</label>
 				<button type="button" name="reset">Reset view</button>
-			</fieldset>
-			<p class="view-help">Drag: the chosen part · right-drag or Shift: camera · Alt/Ctrl-drag or the light's sphere: light ·
-				wheel: zoom · keys (on the view): arrows, + / −, M / C / L, space.</p>`;
+			</fieldset>`;
 
 		form.addEventListener( 'input', this.onInput );
 		form.addEventListener( 'change', this.onInput );
@@ -95,6 +107,11 @@ export class ViewSettingsForm {
 		for ( const name of [ 'model', 'shading', 'flex', 'light', 'spin' ] as const ) this.field<HTMLSelectElement>( name ).value = state[ name ];
 		this.field<HTMLInputElement>( 'color' ).value = state.color;
 		this.field<HTMLInputElement>( 'inertia' ).checked = state.inertia;
+		const back = this.viewer.backLighting;
+		this.field<HTMLInputElement>( 'backLight' ).checked = back;
+		const maxSlant = String( maxSlantFor( back ) );
+		this.field<HTMLInputElement>( 'slant' ).max = maxSlant;
+		this.field<HTMLInputElement>( 'slant-value' ).max = maxSlant;
 		for ( const slider of SLIDERS ) {
 
 			const value = state[ slider.key ] as number;
@@ -106,6 +123,16 @@ export class ViewSettingsForm {
 		this.field<HTMLInputElement>( 'lightDistance' ).closest( 'label' )!.hidden = state.light !== 'point';
 		// The target is not part of the view (the keyboard can change it: M, C, L).
 		this.field<HTMLInputElement>( 'target', this.viewer.controls.target ).checked = true;
+
+	}
+
+	/** Shows (or, empty, hides) the note beside a field. */
+	private note( key: string, message: string ): void {
+
+		const note = this.form.querySelector<HTMLElement>( `.field-note[data-note="${ key }"]` );
+		if ( ! note ) return;
+		note.textContent = message;
+		note.hidden = message === '';
 
 	}
 
@@ -121,12 +148,32 @@ export class ViewSettingsForm {
 
 		}
 
+		if ( name === 'backLight' ) {
+
+			const on = ( input as HTMLInputElement ).checked;
+			this.viewer.backLighting = on;
+			this.note( 'slant', '' );
+			this.show( this.viewer.getState() );
+			this.onBackLighting( on );
+			return;
+
+		}
+
 		const key = name.endsWith( '-value' ) ? name.slice( 0, - '-value'.length ) : name;
 		const slider = SLIDERS.find( ( s ) => s.key === key );
 		if ( slider ) {
 
-			const value = Number( input.value );
+			let value = Number( input.value );
 			if ( input.value === '' || ! Number.isFinite( value ) ) return; // mid-edit in the number box
+			if ( key === 'tilt' || key === 'slant' ) {
+
+				const [ kept, message ] = key === 'tilt' ? wrapTilt( value ) : clampSlant( value, this.viewer.backLighting );
+				this.note( key, message );
+				if ( kept !== value ) input.value = String( kept );
+				value = kept;
+
+			}
+
 			this.viewer.setState( { [ key ]: value } as Partial<ViewState> );
 			// Keep the slider and its number box together.
 			const other = this.field<HTMLInputElement>( name === key ? `${ key }-value` : key );
@@ -140,5 +187,25 @@ export class ViewSettingsForm {
 		if ( key === 'light' ) this.show( this.viewer.getState() );
 
 	};
+
+}
+
+/** A typed tilt, wrapped into [0, 360), and what to say about it ('' when it was in range). */
+export function wrapTilt( value: number ): [ number, string ] {
+
+	if ( value >= 0 && value <= 360 ) return [ value, '' ];
+	const wrapped = ( ( value % 360 ) + 360 ) % 360 + 0;
+	return [ wrapped, `Tilt goes round from 0 to 360°: ${ value }° is ${ Number( wrapped.toFixed( 2 ) ) }°.` ];
+
+}
+
+/** A typed slant, clamped to what the light may take, and what to say about it ('' when in range). */
+export function clampSlant( value: number, backLighting: boolean ): [ number, string ] {
+
+	const max = maxSlantFor( backLighting );
+	if ( value < 0 ) return [ 0, 'Slant starts at 0° (light head-on).' ];
+	if ( value <= max ) return [ value, '' ];
+	return [ max, backLighting ? `Slant goes up to ${ max }°.`
+		: `Kept at ${ FRONT_MAX_SLANT }°, in front of the fabric: allow back-lighting to go further.` ];
 
 }

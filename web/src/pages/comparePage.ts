@@ -8,11 +8,13 @@ import '../styles/compare.css';
 import { ApiError, getSample } from '../api/client.js';
 import { COMPARE_PARAMS, compareIds, factsLine, MAX_COMPARE } from '../compare/compareList.js';
 import { fetchMapLevel, loadSampleMaps, planMaps, type MapPlan, type SampleRecord } from '../viewer/loading/progressive.js';
+import { GESTURES } from '../viewer/controls/gestures.js';
 import { MapLoadError } from '../viewer/loading/textures.js';
 import { MODEL_NAMES } from '../viewer/models/catalogueModels.js';
 import {
 	LIGHT_KINDS, parseViewState, serializeViewState, SHADINGS, SPIN_TARGETS, VIEW_STATE_RANGES, type ViewState,
 } from '../viewer/state/ViewState.js';
+import { maxSlantFor, parseBackLighting } from '../viewer/state/backLighting.js';
 import { Viewer, ViewerUnavailableError } from '../viewer/Viewer.js';
 
 type PanelPhase = 'loading' | 'preview' | 'ready' | 'error';
@@ -60,6 +62,9 @@ export function mountComparePage( app: HTMLElement ): void {
 	document.body.dataset.compare = 'loading';
 	const ids = compareIds( window.location.search );
 	const { state: initial, problems } = parseViewState( window.location.search );
+	// Back-lighting (`back=on`, or an old link's slant above 89°) as on the sample page; it stays in the URL.
+	const back = parseBackLighting( new URLSearchParams( window.location.search ), initial.slant );
+	if ( back.problem ) problems.push( back.problem );
 	const slant = VIEW_STATE_RANGES.slant;
 	app.innerHTML = `
 		<header class="site-header compare-header">
@@ -72,15 +77,14 @@ export function mountComparePage( app: HTMLElement ): void {
 			<label>Shading <select name="shading">${ options( SHADINGS ) }</select></label>
 			<label>Light <select name="light">${ options( LIGHT_KINDS ) }</select></label>
 			<label>Light tilt <input type="range" name="tilt" min="0" max="360" step="1"><output name="tilt-value"></output></label>
-			<label>Light slant <input type="range" name="slant" min="${ slant[ 0 ] }" max="${ slant[ 1 ] }" step="1"><output name="slant-value"></output></label>
+			<label>Light slant <input type="range" name="slant" min="${ slant[ 0 ] }" max="${ maxSlantFor( back.on ) }" step="1"><output name="slant-value"></output></label>
 			<label>Intensity <input type="range" name="intensity" min="0" max="4" step="0.01"></label>
 			<label>Auto-rotate <select name="spin">${ options( SPIN_TARGETS ) }</select></label>
 			<label><input type="checkbox" name="inertia"> Inertia</label>
 		</form>
 		<p class="view-notice compare-notice" role="status" hidden></p>
 		<div class="compare-panels"></div>
-		<p class="compare-help">Drag any view: all of them turn together. Right-drag or Shift: camera · Alt/Ctrl-drag or the light's
-			sphere: the light, for every sample · wheel: zoom.</p>`;
+		<p class="compare-help">Every view moves together. ${ GESTURES.map( ( g ) => `${ g.input }: ${ g.action }` ).join( ' · ' ) }.</p>`;
 
 	const notice = app.querySelector<HTMLElement>( '.compare-notice' )!;
 	const panelsElement = app.querySelector<HTMLElement>( '.compare-panels' )!;
@@ -236,8 +240,8 @@ export function mountComparePage( app: HTMLElement ): void {
 
 		const first = viewers[ 0 ];
 		const viewer = first
-			? new Viewer( panel.view, { state: { ...first.getState(), spin: 'none' }, pose: first.pose } )
-			: new Viewer( panel.view, { state: initial } );
+			? new Viewer( panel.view, { state: { ...first.getState(), spin: 'none' }, pose: first.pose, backLighting: back.on } )
+			: new Viewer( panel.view, { state: initial, backLighting: back.on } );
 		viewers.push( viewer );
 		panel.viewer = viewer;
 		viewer.addEventListener( 'change', () => {

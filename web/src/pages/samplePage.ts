@@ -21,11 +21,13 @@ import { photoCheck } from '../sample/photoCheck.js';
 import { similarStrips } from '../sample/similarStrips.js';
 import type { FullSample } from '../sample/types.js';
 
+import { GestureHints } from '../viewer/controls/GestureHints.js';
 import { MapLoadError } from '../viewer/loading/textures.js';
 import { fetchMapLevel, loadSampleMaps } from '../viewer/loading/progressive.js';
 import { planMaps, type SampleRecord } from '../viewer/loading/sampleMaps.js';
+import { parseBackLighting, writeBackLighting } from '../viewer/state/backLighting.js';
 import { parseViewState, serializeViewState, type ViewState } from '../viewer/state/ViewState.js';
-import { Viewer, ViewerUnavailableError } from '../viewer/Viewer.js';
+import { Viewer, ViewerUnavailableError, type LightOnScreen } from '../viewer/Viewer.js';
 import { sampleFacts } from './sampleFacts.js';
 import { ViewSettingsForm } from './ViewSettingsForm.js';
 
@@ -39,6 +41,9 @@ declare global {
 			getState: () => ViewState;
 			setState: ( partial: Partial<ViewState> ) => void;
 			whenRendered: () => Promise<void>;
+			/** The light's marker and its hemisphere on screen (the light-drag test reads it). */
+			lightOnScreen: () => LightOnScreen;
+			backLighting: () => boolean;
 		};
 	}
 }
@@ -58,7 +63,7 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 			<section class="viewer" aria-label="3D view of the sample">
 				<div class="viewer-spinner" role="status"><span class="visually-hidden">Loading the sample…</span></div>
 				<p class="viewer-message" role="alert" hidden></p>
-				<output class="frame-time" aria-label="Frame time" title="Time between frames · CPU time per frame"></output>
+				<p class="viewer-badge backlight-badge" role="status" hidden>Back-lighting on: the light may be behind the fabric</p>
 				<button type="button" class="viewer-expand" aria-pressed="false" title="Show only the 3D view (panel=off in the address)">Full view</button>
 			</section>
 			<aside class="sample-info">
@@ -75,7 +80,7 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 	const section = app.querySelector<HTMLElement>( '.viewer' )!;
 	const spinner = app.querySelector<HTMLElement>( '.viewer-spinner' )!;
 	const message = app.querySelector<HTMLElement>( '.viewer-message' )!;
-	const frameTime = app.querySelector<HTMLOutputElement>( '.frame-time' )!;
+	const backBadge = app.querySelector<HTMLElement>( '.backlight-badge' )!;
 	const heading = app.querySelector<HTMLHeadingElement>( 'h1' )!;
 	const facts = app.querySelector<HTMLDListElement>( '.sample-facts' )!;
 	const notice = app.querySelector<HTMLElement>( '.view-notice' )!;
@@ -95,7 +100,12 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 
 	};
 
-	const { state, problems } = parseViewState( window.location.search );
+	const params = new URLSearchParams( window.location.search );
+	const { state, problems } = parseViewState( params );
+	const back = parseBackLighting( params, state.slant );
+	if ( back.problem ) problems.push( back.problem );
+	// The frame-time readout is for whoever measures (?stats=1), not for every visitor.
+	const showStats = params.get( 'stats' ) === '1';
 	if ( problems.length ) {
 
 		notice.textContent = `Some view settings in the address were not understood and were reset: ${ problems.join( '; ' ) }.`;
@@ -172,7 +182,7 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 	let viewer: Viewer;
 	try {
 
-		viewer = new Viewer( section, { state } );
+		viewer = new Viewer( section, { state, backLighting: back.on } );
 
 	} catch ( error ) {
 
@@ -187,26 +197,55 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 		getState: () => viewer.getState(),
 		setState: ( partial ) => viewer.setState( partial ),
 		whenRendered: () => viewer.whenRendered(),
+		lightOnScreen: () => viewer.lightOnScreen(),
+		backLighting: () => viewer.backLighting,
 	};
 
-	const settings = new ViewSettingsForm( form, viewer );
+	const writeUrl = (): void => {
+
+		const url = new URL( window.location.href );
+		serializeViewState( viewer.getState(), url.searchParams );
+		writeBackLighting( viewer.backLighting, url.searchParams );
+		history.replaceState( history.state, '', url );
+
+	};
+
+	const showBackLighting = (): void => { backBadge.hidden = ! viewer.backLighting; };
+	showBackLighting();
+	const settings = new ViewSettingsForm( form, viewer, { onBackLighting: () => {
+
+		showBackLighting();
+		writeUrl();
+
+	} } );
 	viewer.addEventListener( 'change', () => {
 
 		settings.show( viewer.getState() );
-		const url = new URL( window.location.href );
-		serializeViewState( viewer.getState(), url.searchParams );
-		history.replaceState( history.state, '', url );
+		writeUrl();
 
 	} );
 	viewer.addEventListener( 'contextlost', () => fail( 'The graphics context was lost (the GPU was reset). Reload the page.' ) );
-	const readout = setInterval( () => {
+	const hints = new GestureHints( section );
+	let readout: ReturnType<typeof setInterval> | undefined;
+	if ( showStats ) {
 
-		frameTime.value = viewer.frameStats.describe( performance.now() );
+		const frameTime = document.createElement( 'output' );
+		frameTime.className = 'frame-time';
+		frameTime.setAttribute( 'aria-label', 'Frame time' );
+		frameTime.title = 'Time between frames (frames are drawn only while something moves)';
+		section.append( frameTime );
+		readout = setInterval( () => {
 
-	}, 500 );
+			frameTime.value = viewer.frameStats.describe( performance.now() );
+
+		}, 500 );
+
+	}
+
 	window.addEventListener( 'pagehide', () => {
 
 		clearInterval( readout );
+		hints.dispose();
 		viewer.dispose();
 
 	}, { once: true } );

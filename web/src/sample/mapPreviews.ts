@@ -1,30 +1,71 @@
 // Small previews of the sample's maps (albedo, normal, height, gloss), each linking to the full file,
 // and the repeat size.
+//
+// Each map is shown as a person reads it, not as the browser would draw the file: the web normal map
+// carries the gloss in its alpha (mostly low: an <img> of it is ~93 % transparent and looks blank), so
+// the normals are drawn with their RGB as stored and alpha 1; gloss and height are each drawn as their
+// own opaque greyscale image. The pixels are read exactly as stored (no premultiplied alpha, which
+// would round the normals' RGB away under a low gloss): through a WebGL texture read back where WebGL
+// is available, else a 2D canvas (exact for the opaque gloss and height files). The result is drawn
+// in a canvas and shown as an <img> of it (a PNG blob): like the albedo's, a plain image to the page.
 
-import type { SampleRecord } from '../viewer/loading/sampleMaps.js';
+import type { FileLink, SampleRecord } from '../viewer/loading/sampleMaps.js';
 import { el, formatNumber } from './dom.js';
 
-const MAPS: [ string, string[], string ][] = [
-	[ 'albedo', [ 'web/albedo', 'map/albedo' ], 'Albedo (reflectance, sRGB)' ],
-	[ 'normal', [ 'web/normal', 'map/normal' ], 'Normal (tangent space, OpenGL)' ],
-	[ 'height', [ 'map/height' ], 'Height (16-bit)' ],
-	[ 'gloss', [ 'map/gloss' ], 'Gloss' ],
+type MapKind = 'albedo' | 'normal' | 'height' | 'gloss';
+
+/** How a preview turns a file's RGBA into what is shown. */
+type Transform = 'image' | 'opaque' | 'grey-red' | 'grey-alpha';
+
+interface Source { role: string; transform: Transform }
+
+/** Per map, the files it can be shown from, in order of preference, and its caption. */
+const MAPS: [ MapKind, Source[], string ][] = [
+	[ 'albedo', [ { role: 'web/albedo', transform: 'image' }, { role: 'map/albedo', transform: 'image' } ], 'Albedo (reflectance, sRGB)' ],
+	[ 'normal', [ { role: 'web/normal', transform: 'opaque' }, { role: 'map/normal', transform: 'opaque' } ], 'Normal (tangent space, OpenGL)' ],
+	[ 'height', [ { role: 'map/height', transform: 'grey-red' } ], 'Height (16-bit, high is light)' ],
+	[ 'gloss', [ { role: 'map/gloss', transform: 'grey-red' }, { role: 'web/normal', transform: 'grey-alpha' } ], 'Gloss (glossy is light)' ],
 ];
+
+/** Longest side of a preview's pixels: the figure is ~10 rem wide; twice that covers a 2× screen. */
+const PREVIEW_PX = 256;
 
 export function mapPreviews( sample: SampleRecord ): HTMLElement {
 
 	const grid = el( 'div', { class: 'map-previews' } );
-	for ( const [ kind, roles, caption ] of MAPS ) {
+	for ( const [ kind, sources, caption ] of MAPS ) {
 
-		const role = roles.find( ( r ) => sample.files[ r ] );
-		if ( ! role ) continue;
-		const file = sample.files[ role ];
+		const source = sources.find( ( s ) => sample.files[ s.role ] );
+		if ( ! source ) continue;
+		const file = sample.files[ source.role ];
 		const full = sample.files[ `map/${ kind }` ] ?? file;
-		const image = el( 'img', { src: file.url, alt: `${ kind } map`, loading: 'eager', decoding: 'async', width: '96', height: '96' } );
 		const size = file.width && file.height ? ` · ${ file.width } × ${ file.height } px` : '';
-		grid.append( el( 'figure', { class: 'map-preview', 'data-map': kind },
-			el( 'a', { href: full.url, title: `Open the full ${ kind } map` }, image ),
-			el( 'figcaption', {}, caption + size ) ) );
+		const figure = el( 'figure', { class: 'map-preview', 'data-map': kind } );
+		const image = el( 'img', { alt: `${ kind } map`, loading: 'eager', decoding: 'async', width: '96', height: '96' } );
+		if ( source.transform === 'image' ) {
+
+			image.src = file.url;
+
+		} else {
+
+			figure.dataset.preview = 'loading';
+			drawPreview( file, source.transform ).then( ( blob ) => {
+
+				const url = URL.createObjectURL( blob );
+				image.addEventListener( 'load', () => { URL.revokeObjectURL( url ); figure.dataset.preview = 'ready'; }, { once: true } );
+				image.src = url;
+
+			} ).catch( () => {
+
+				figure.dataset.preview = 'error';
+				image.alt = `${ kind } map (could not be shown)`;
+
+			} );
+
+		}
+
+		figure.append( el( 'a', { href: full.url, title: `Open the full ${ kind } map` }, image ), el( 'figcaption', {}, caption + size ) );
+		grid.append( figure );
 
 	}
 
@@ -35,5 +76,114 @@ export function mapPreviews( sample: SampleRecord ): HTMLElement {
 		? ` · captured ${ formatNumber( sample.physical.width_mm, 1 ) } × ${ formatNumber( sample.physical.height_mm, 1 ) } mm` : '';
 	return el( 'section', { class: 'sample-maps', 'aria-label': 'Maps' },
 		el( 'h2', {}, 'Maps' ), grid, el( 'p', { class: 'repeat-size', 'data-field': 'repeat' }, repeat + area ) );
+
+}
+
+/** Fetches a map, reads its pixels as stored, transforms them and returns them as a PNG. */
+async function drawPreview( file: FileLink, transform: Transform ): Promise<Blob> {
+
+	const response = await fetch( file.url );
+	if ( ! response.ok ) throw new Error( `HTTP ${ response.status }` );
+	const blob = await response.blob();
+	// Shrink while decoding when the file is large (the record knows its size).
+	const longest = Math.max( file.width ?? 0, file.height ?? 0 );
+	const scale = longest > PREVIEW_PX ? PREVIEW_PX / longest : 1;
+	const options: ImageBitmapOptions = { premultiplyAlpha: 'none', colorSpaceConversion: 'none' };
+	if ( scale < 1 && file.width && file.height ) {
+
+		options.resizeWidth = Math.max( 1, Math.round( file.width * scale ) );
+		options.resizeHeight = Math.max( 1, Math.round( file.height * scale ) );
+		options.resizeQuality = 'medium';
+
+	}
+
+	const bitmap = await createImageBitmap( blob, options );
+	try {
+
+		const pixels = readPixels( bitmap );
+		applyTransform( pixels.data, transform );
+		const canvas = document.createElement( 'canvas' );
+		canvas.width = pixels.width;
+		canvas.height = pixels.height;
+		canvas.getContext( '2d' )!.putImageData( pixels, 0, 0 );
+		// Opaque now, so the canvas's premultiplied store keeps every value.
+		return await new Promise<Blob>( ( resolve, reject ) => canvas.toBlob(
+			( blob ) => ( blob ? resolve( blob ) : reject( new Error( 'the preview could not be encoded' ) ) ), 'image/png' ) );
+
+	} finally {
+
+		bitmap.close();
+
+	}
+
+}
+
+/** Makes RGBA pixels opaque (alpha 255), or grey from their red or alpha channel, in place. */
+export function applyTransform( data: Uint8ClampedArray, transform: Transform ): void {
+
+	for ( let i = 0; i < data.length; i += 4 ) {
+
+		if ( transform === 'grey-red' || transform === 'grey-alpha' ) {
+
+			const v = transform === 'grey-red' ? data[ i ] : data[ i + 3 ];
+			data[ i ] = data[ i + 1 ] = data[ i + 2 ] = v;
+
+		}
+
+		data[ i + 3 ] = 255;
+
+	}
+
+}
+
+/** The bitmap's RGBA exactly as stored, top row first. */
+function readPixels( bitmap: ImageBitmap ): ImageData {
+
+	const { width, height } = bitmap;
+	const exact = readWithWebGL( bitmap );
+	if ( exact ) return new ImageData( exact, width, height );
+	const canvas = document.createElement( 'canvas' );
+	canvas.width = width;
+	canvas.height = height;
+	const context = canvas.getContext( '2d', { willReadFrequently: true } )!;
+	context.drawImage( bitmap, 0, 0 );
+	return context.getImageData( 0, 0, width, height );
+
+}
+
+/**
+ * Reads a bitmap through a WebGL texture: uploaded without premultiplying, so RGB survives any alpha
+ * (a 2D canvas stores premultiplied colour and would lose it where alpha is low). Null without WebGL.
+ */
+function readWithWebGL( bitmap: ImageBitmap ): Uint8ClampedArray<ArrayBuffer> | null {
+
+	const canvas = document.createElement( 'canvas' );
+	const gl = canvas.getContext( 'webgl2' ) ?? canvas.getContext( 'webgl' );
+	if ( ! gl ) return null;
+	try {
+
+		const texture = gl.createTexture();
+		gl.bindTexture( gl.TEXTURE_2D, texture );
+		gl.pixelStorei( gl.UNPACK_FLIP_Y_WEBGL, false );
+		gl.pixelStorei( gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false );
+		gl.pixelStorei( gl.UNPACK_COLORSPACE_CONVERSION_WEBGL, gl.NONE );
+		gl.texImage2D( gl.TEXTURE_2D, 0, gl.RGBA, gl.RGBA, gl.UNSIGNED_BYTE, bitmap );
+		const framebuffer = gl.createFramebuffer();
+		gl.bindFramebuffer( gl.FRAMEBUFFER, framebuffer );
+		gl.framebufferTexture2D( gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, texture, 0 );
+		if ( gl.checkFramebufferStatus( gl.FRAMEBUFFER ) !== gl.FRAMEBUFFER_COMPLETE ) return null;
+		// Texture row 0 is the bitmap's top row, and readPixels starts at row 0: top row first.
+		const data = new Uint8ClampedArray( bitmap.width * bitmap.height * 4 );
+		gl.readPixels( 0, 0, bitmap.width, bitmap.height, gl.RGBA, gl.UNSIGNED_BYTE, data );
+		gl.deleteFramebuffer( framebuffer );
+		gl.deleteTexture( texture );
+		return gl.getError() === gl.NO_ERROR ? data : null;
+
+	} finally {
+
+		// Contexts are few (the viewer and the photo check need theirs): give this one back now.
+		gl.getExtension( 'WEBGL_lose_context' )?.loseContext();
+
+	}
 
 }

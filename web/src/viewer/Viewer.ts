@@ -5,6 +5,7 @@ import {
 
 import { placeCamera } from './controls/cameraOrbit.js';
 import { ViewControls, type Pose } from './controls/ViewControls.js';
+import { clampLightSlant } from './controls/lightArcball.js';
 import { FrameStats } from './FrameStats.js';
 import { LightRig } from './lights/LightRig.js';
 import { createCatalogueModel, type CatalogueModel, type ModelName } from './models/catalogueModels.js';
@@ -12,6 +13,7 @@ import { Flex } from './models/Flex.js';
 import { ClassicMaterial } from './shading/ClassicMaterial.js';
 import { ClothMaterial } from './shading/ClothMaterial.js';
 import { NormalsMaterial } from './shading/NormalsMaterial.js';
+import { maxSlantFor } from './state/backLighting.js';
 import { defaultViewState, type CameraPose, type ViewState } from './state/ViewState.js';
 
 export interface ViewerOptions {
@@ -33,6 +35,26 @@ export interface ViewerOptions {
 	 * a software renderer (SwiftShader, llvmpipe), where 8× doubles the time of every frame.
 	 */
 	anisotropy?: number;
+	/** The light may go behind the fabric (slant above 89°). Default false. */
+	backLighting?: boolean;
+}
+
+/** Where the light's marker and its hemisphere are on screen (`Viewer.lightOnScreen`), CSS pixels. */
+export interface LightOnScreen {
+	/** The marker's centre, client coordinates. */
+	markerX: number;
+	markerY: number;
+	/** The canvas's box, client coordinates. */
+	left: number;
+	top: number;
+	width: number;
+	height: number;
+	/** The hemisphere a drag moves the light on: its radius (mm) and the camera it is seen by. */
+	sphereRadiusMm: number;
+	cameraDistanceMm: number;
+	verticalFovDeg: number;
+	tilt: number;
+	slant: number;
 }
 
 /** Thrown when the browser cannot draw (no WebGL 2). */
@@ -157,6 +179,8 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		};
 		this.controls = new ViewControls( this.canvas, this.camera, this.pose, {
 			hitLight: ( x: number, y: number ) => this.hitsLight( x, y ),
+			lightRadius: () => this.lightSphereRadius(),
+			maxLightSlant: maxSlantFor( options.backLighting ?? false ),
 		} );
 		this.controls.addEventListener( 'change', this.onControlsChange );
 		this.applyState( this.state );
@@ -211,6 +235,7 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		this.pose.light.tilt = next.tilt;
 		this.pose.light.slant = next.slant;
 		this.pose.light.distance = next.lightDistance;
+		clampLightSlant( this.pose.light, this.controls.maxLightSlant );
 		this.controls.spin = next.spin;
 		this.controls.inertia = next.inertia;
 
@@ -235,6 +260,47 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 
 		}
 		this.invalidate();
+
+	}
+
+	/** Whether the light may go behind the fabric; turning it off brings a light behind to 89°. */
+	get backLighting(): boolean {
+
+		return this.controls.maxLightSlant > 90;
+
+	}
+
+	set backLighting( on: boolean ) {
+
+		this.controls.maxLightSlant = maxSlantFor( on );
+		if ( clampLightSlant( this.pose.light, this.controls.maxLightSlant ) ) this.viewChanged();
+
+	}
+
+	/**
+	 * The light's marker and hemisphere on screen, as last drawn (for tests and tools; it allocates).
+	 */
+	lightOnScreen(): LightOnScreen {
+
+		const rect = this.canvas.getBoundingClientRect();
+		const p = scratchVector.copy( this.lights.marker.position ).project( this.camera );
+		return {
+			markerX: rect.left + ( p.x + 1 ) / 2 * rect.width,
+			markerY: rect.top + ( 1 - p.y ) / 2 * rect.height,
+			left: rect.left, top: rect.top, width: rect.width, height: rect.height,
+			sphereRadiusMm: this.lightSphereRadius(),
+			cameraDistanceMm: this.camera.position.length(),
+			verticalFovDeg: this.camera.fov,
+			tilt: this.pose.light.tilt,
+			slant: this.pose.light.slant,
+		};
+
+	}
+
+	/** The radius of the hemisphere a drag moves the light on: where its marker is drawn. */
+	private lightSphereRadius(): number {
+
+		return this.lights.kind === 'point' ? this.pose.light.distance : this.lights.markerDistance;
 
 	}
 

@@ -2,7 +2,9 @@ import { EventDispatcher, MathUtils, type PerspectiveCamera } from 'three';
 
 import type { SpinTarget } from '../state/ViewState.js';
 import { orbitCamera, zoomDistance } from './cameraOrbit.js';
+import { describeGestures } from './gestures.js';
 import { Inertia } from './Inertia.js';
+import { clampLightSlant, FRONT_MAX_SLANT, moveLightToPointer } from './lightArcball.js';
 import { moveLightByDrag } from './lightDirection.js';
 import { rotateModelByDrag, spinModel } from './modelRotation.js';
 import type { ControlTarget, Pose } from './Pose.js';
@@ -35,6 +37,17 @@ export interface ViewControlsOptions {
 	 * drag starting there moves the light whatever the target. Default: none.
 	 */
 	hitLight?: ( ( ndcX: number, ndcY: number ) => boolean ) | null;
+	/**
+	 * The radius, mm, of the light's hemisphere about the model's centre (where its marker is drawn).
+	 * Given, a pointer drag of the light puts it under the pointer (arcball, `moveLightToPointer`);
+	 * null, the drag turns it by the pointer's motion as a trackball. Default: null.
+	 */
+	lightRadius?: ( () => number ) | null;
+	/**
+	 * Highest light slant, degrees, whatever moves the light (drag, keys, glide). Default 89
+	 * (`FRONT_MAX_SLANT`): the light stays in front of the fabric; 180 allows back-lighting.
+	 */
+	maxLightSlant?: number;
 }
 
 export interface ViewControlsEventMap {
@@ -86,8 +99,11 @@ const _endEvent = { type: 'end' } as const;
  *   orbits the camera.
  *
  * The model turns as a trackball in camera space (its near side follows the pointer whatever the
- * orbit), the camera orbits like three's OrbitControls (the scene appears to turn with the pointer),
- * the light's direction turns the way the model would.
+ * orbit), the camera orbits like three's OrbitControls (the scene appears to turn with the pointer).
+ * A pointer drag of the light, with `lightRadius`, puts it under the pointer on its hemisphere
+ * (arcball: on the rim outside its outline) and it stays where it is let go; keys turn it as the
+ * model would. Its slant never exceeds `maxLightSlant`. The gestures are listed for people in
+ * `gestures.ts` (the element's aria-label comes from there).
  *
  * Keyboard, when the element has focus: arrows move the target 5° a press (Shift: 1°), as a drag
  * that way would; + / − or PageUp / PageDown zoom (the light's distance when the target is the
@@ -123,6 +139,8 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 	minLightDistance: number;
 	maxLightDistance: number;
 	hitLight: ( ( ndcX: number, ndcY: number ) => boolean ) | null;
+	lightRadius: ( () => number ) | null;
+	maxLightSlant: number;
 	/** False: user input is ignored (a drag in progress is ended); `update()` still spins and glides. */
 	enabled = true;
 
@@ -138,6 +156,8 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 	private readonly _pointerX = [ 0, 0 ];
 	private readonly _pointerY = [ 0, 0 ];
 	private _pinchSpan = 1;
+	/** The current drag puts the light under the pointer (no glide after it: it stays where let go). */
+	private _lightToPointer = false;
 
 	// What the constructor changed on the element, to restore on dispose.
 	private readonly _previousTouchAction: string;
@@ -160,6 +180,8 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 			minLightDistance = 20,
 			maxLightDistance = 5000,
 			hitLight = null,
+			lightRadius = null,
+			maxLightSlant = FRONT_MAX_SLANT,
 		} = options;
 
 		this.element = element;
@@ -176,14 +198,15 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 		this.minLightDistance = minLightDistance;
 		this.maxLightDistance = maxLightDistance;
 		this.hitLight = hitLight;
+		this.lightRadius = lightRadius;
+		this.maxLightSlant = maxLightSlant;
 		this._glide = new Inertia( { damping } );
 
 		this._previousTouchAction = element.style.touchAction;
 		element.style.touchAction = 'none';
 		this._addAttribute( 'tabindex', '0' );
 		this._addAttribute( 'role', 'application' );
-		this._addAttribute( 'aria-label', '3D view. Drag to turn the model, right-drag to orbit the camera, middle-drag to move the light, '
-			+ 'wheel to zoom. Keys: arrows move, M, C, L choose model, camera or light, plus and minus zoom, space spins.' );
+		this._addAttribute( 'aria-label', describeGestures() );
 
 		element.addEventListener( 'pointerdown', this._onPointerDown );
 		element.addEventListener( 'pointermove', this._onPointerMove );
@@ -336,7 +359,23 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 		const pose = this.pose;
 		if ( target === 'model' ) rotateModelByDrag( pose.rotation, dxDeg, dyDeg, this.camera );
 		else if ( target === 'camera' ) orbitCamera( pose.camera, - dxDeg, - dyDeg );
-		else moveLightByDrag( pose.light, dxDeg, dyDeg, this.camera );
+		else {
+
+			moveLightByDrag( pose.light, dxDeg, dyDeg, this.camera );
+			clampLightSlant( pose.light, this.maxLightSlant );
+
+		}
+
+	}
+
+	/** Puts the light under the pointer at client (x, y). */
+	private _lightToPointerAt( clientX: number, clientY: number ): void {
+
+		const rect = this.element.getBoundingClientRect();
+		if ( ! ( rect.width > 0 && rect.height > 0 ) || this.lightRadius === null ) return;
+		const ndcX = 2 * ( clientX - rect.left ) / rect.width - 1;
+		const ndcY = 1 - 2 * ( clientY - rect.top ) / rect.height;
+		moveLightToPointer( this.pose.light, ndcX, ndcY, this.camera, this.lightRadius(), this.maxLightSlant );
 
 	}
 
@@ -381,6 +420,14 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 			this._setPointer( 0, event );
 			this._startDrag( target, event.timeStamp );
 			this.dispatchEvent( _startEvent );
+			if ( this._lightToPointer ) {
+
+				// The light goes under the pointer at once (a press on its sphere moves it by at most the
+				// sphere's size; a middle or Alt press elsewhere puts it there).
+				this._lightToPointerAt( event.clientX, event.clientY );
+				this.dispatchEvent( _changeEvent );
+
+			}
 
 		} else if ( isTouch && this._pointerType === 'touch' && ( this._gesture === 'drag' || this._gesture === 'hold' ) && this._pointerIds[ 1 ] === - 1 ) {
 
@@ -426,7 +473,14 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 		const dx = event.clientX - this._pointerX[ slot ], dy = event.clientY - this._pointerY[ slot ];
 		if ( dx === 0 && dy === 0 ) return;
 
-		if ( this._gesture === 'drag' ) {
+		if ( this._gesture === 'drag' && this._lightToPointer ) {
+
+			this._pointerX[ slot ] = event.clientX;
+			this._pointerY[ slot ] = event.clientY;
+			this._lightToPointerAt( event.clientX, event.clientY );
+			this.dispatchEvent( _changeEvent );
+
+		} else if ( this._gesture === 'drag' ) {
 
 			this._pointerX[ slot ] = event.clientX;
 			this._pointerY[ slot ] = event.clientY;
@@ -517,6 +571,7 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 
 		this._gesture = 'drag';
 		this._dragTarget = target;
+		this._lightToPointer = target === 'light' && this.lightRadius !== null;
 		this._glideTarget = target;
 		this._glide.begin( timeMs );
 
@@ -525,6 +580,7 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 	private _startPinch( timeMs: number ): void {
 
 		this._gesture = 'pinch';
+		this._lightToPointer = false;
 		this._glideTarget = 'camera';
 		this._glide.begin( timeMs );
 		this._pinchSpan = this._span();
@@ -534,7 +590,7 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 	/** The gesture's drag ended: glide (a real release with inertia on) or stop. */
 	private _release( released: boolean, timeMs: number ): void {
 
-		if ( released && this.inertia ) this._glide.release( timeMs );
+		if ( released && this.inertia && ! ( this._gesture === 'drag' && this._lightToPointer ) ) this._glide.release( timeMs );
 		else this._glide.stop();
 
 	}

@@ -5,3 +5,6 @@ export { cameraPosition, placeCamera, orbitCamera, zoomDistance, MAX_ELEVATION }
 export { rotateModelByDrag, spinModel } from './modelRotation.js';
 export { lightDirectionFromTiltSlant, tiltSlantFromDirection, moveLightByDrag } from './lightDirection.js';
 export { dragRotation } from './dragRotation.js';
+export { pointOnLightSphere, moveLightToPointer, clampLightSlant, FRONT_MAX_SLANT } from './lightArcball.js';
+export { GESTURES, describeGestures, type Gesture } from './gestures.js';
+export { GestureHints, type GestureHintsOptions } from './GestureHints.js';
