@@ -1,5 +1,6 @@
 import { Color, DoubleSide, ShaderMaterial, Texture, Vector2, Vector4 } from 'three';
 
+import { NORMAL_VARIANCE_GLSL } from './normalVariance.js';
 import { MAPPED_NORMAL_GLSL, TANGENT_FRAME_VARYINGS, TANGENT_FRAME_VERTEX_SHADER } from './tangentFrame.js';
 
 export interface ClassicMaterialOptions {
@@ -29,6 +30,7 @@ const fragmentShader = /* glsl */`
 
 	${ TANGENT_FRAME_VARYINGS }
 	${ MAPPED_NORMAL_GLSL }
+	${ NORMAL_VARIANCE_GLSL }
 
 	void main() {
 
@@ -38,6 +40,12 @@ const fragmentShader = /* glsl */`
 		vec4 normalTexel = texture2D( normalMap, vUv );
 		vec3 tangentNormal = normalTexel.xyz * 2.0 - 1.0;
 		float gloss = normalTexel.a;
+		// Toksvig: where the relief under a pixel varies, the filtered (mipmapped) normal is shorter than
+		// one; that lost length is the normals' spread, which widens and dims the highlight, so a far
+		// swatch shows the average of its highlights instead of sparkling.
+		float toksvig = toksvigFactor( tangentNormal, specularPower );
+		float power = max( toksvig * specularPower, 1.0 );
+		float energy = ( 1.0 + power ) / ( 1.0 + specularPower );
 
 		vec3 geometricNormal = normalize( vNormal ) * facing();
 		vec3 n = mappedNormal( tangentNormal );
@@ -52,7 +60,7 @@ const fragmentShader = /* glsl */`
 		vec3 H = normalize( L + V );
 
 		float diffuse = max( dot( n, L ), 0.0 );
-		float specular = diffuse > 0.0 ? gloss * specularStrength * pow( max( dot( n, H ), 0.0 ), specularPower ) : 0.0;
+		float specular = diffuse > 0.0 ? gloss * specularStrength * energy * pow( max( dot( n, H ), 0.0 ), power ) : 0.0;
 		// Relief does not catch a light that is behind the cloth itself.
 		float lit = smoothstep( - 0.05, 0.15, dot( geometricNormal, L ) ) * attenuation;
 
@@ -67,7 +75,8 @@ const fragmentShader = /* glsl */`
 
 /**
  * The seed system's shading, per pixel: ambient + Lambert diffuse + Blinn-Phong specular with the
- * half-angle vector, the specular term scaled by the gloss map (the web normal map's alpha) and the
+ * half-angle vector (its exponent lowered by the normal map's filtered variance, Toksvig's way: see
+ * `normalVariance.ts`), the specular term scaled by the gloss map (the web normal map's alpha) and the
  * surface trimmed by the transparency map (the albedo's alpha). Normals come from the tangent-space
  * normal map in the frame of the geometry's `tangent` attribute (texture +x ↔ dP/du, +y ↔ dP/dv), the
  * frame the capture used. One light, directional or point, in world coordinates; computed in linear

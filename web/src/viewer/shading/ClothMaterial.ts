@@ -1,5 +1,7 @@
 import { Color, DoubleSide, MeshPhysicalMaterial, Texture } from 'three';
 
+import { NORMAL_VARIANCE_GLSL } from './normalVariance.js';
+
 export interface ClothMaterialOptions {
 	albedoMap?: Texture | null;
 	/** Tangent-space normal map, alpha = gloss. */
@@ -18,7 +20,8 @@ export interface ClothMaterialOptions {
  * Physically based cloth: three.js's physical material with a sheen lobe (the grazing-angle glow of
  * fibres), the albedo as base colour with its alpha trimming the surface, the normal map in the
  * geometry's tangent frame, and the roughness modulated by the gloss map that rides in the normal
- * map's alpha (so no extra texture is fetched or uploaded).
+ * map's alpha (so no extra texture is fetched or uploaded), then widened by the normal map's filtered
+ * variance (specular anti-aliasing, as Filament does it: see `normalVariance.ts`).
  */
 export class ClothMaterial extends MeshPhysicalMaterial {
 
@@ -48,11 +51,14 @@ export class ClothMaterial extends MeshPhysicalMaterial {
 	override onBeforeCompile( shader: { uniforms: Record<string, { value: unknown }>; fragmentShader: string } ): void {
 
 		shader.uniforms.glossEffect = this.glossUniform;
-		shader.fragmentShader = 'uniform float glossEffect;\n' + shader.fragmentShader.replace(
+		shader.fragmentShader = 'uniform float glossEffect;\n' + NORMAL_VARIANCE_GLSL + shader.fragmentShader.replace(
 			'#include <roughnessmap_fragment>',
 			`float roughnessFactor = roughness;
 			#ifdef USE_NORMALMAP
-				roughnessFactor *= 1.0 - glossEffect * texture2D( normalMap, vNormalMapUv ).a;
+				vec4 normalTexel = texture2D( normalMap, vNormalMapUv );
+				roughnessFactor *= 1.0 - glossEffect * normalTexel.a;
+				// The normals' spread under the pixel (the filtered normal's lost length) as roughness.
+				roughnessFactor = varianceRoughness( roughnessFactor, normalTexel.xyz * 2.0 - 1.0 );
 			#endif`,
 		);
 
@@ -60,7 +66,7 @@ export class ClothMaterial extends MeshPhysicalMaterial {
 
 	override customProgramCacheKey(): string {
 
-		return 'selvedge-cloth';
+		return 'selvedge-cloth-variance';
 
 	}
 
