@@ -263,14 +263,36 @@ def ingest_capture(
         )
         if spec.pixel_size_mm is None:
             _set_pixel_size(staging / "maps" / "capture.json", pixel_size)
+        shading_warning = _record_shading(spec, staging / "maps", result.record["input"]["color_space"] == "srgb")
         files, facts = build_derivatives(staging / "maps")
         files += _photo_files(spec, result.record["input"]["color_space"] == "srgb")
         stored = _store(catalogue, files, facts, fields, digest=digest, source="capture", pixel_size=pixel_size)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     if stored.created:
-        stored.warnings = result.warnings
+        stored.warnings = result.warnings + ([shading_warning] if shading_warning else [])
     return stored
+
+
+def _record_shading(spec, maps_dir: Path, srgb: bool) -> str | None:
+    """Fit the sample's shading parameters (:func:`selvedge.capture.material.fit_capture`) into capture.json.
+
+    The record's ``material`` is what the sample stores (its ``material`` column) and every export reads;
+    None when the fit cannot be made (too few lights or usable pixels), with a warning saying why.
+    """
+    from selvedge.capture.material import fit_capture
+
+    record_path = maps_dir / "capture.json"
+    record = json.loads(record_path.read_text())
+    warning = None
+    try:
+        with np.errstate(all="ignore"):
+            record["material"] = fit_capture(spec, maps_dir, srgb=srgb).to_dict()
+    except ValueError as exc:
+        record["material"] = None
+        warning = f"no shading parameters (specular, sheen, anisotropy) were fitted: {exc}"
+    record_path.write_text(json.dumps(record, indent=2))
+    return warning
 
 
 def ingest_maps(
@@ -406,6 +428,11 @@ def _commit(catalogue: Catalogue, sample: Sample, sources: list[tuple[StoredFile
         faults.reached("rows-written")
 
 
+def _material(value: Any) -> dict[str, Any] | None:
+    """The capture record's fitted shading parameters, if it has a usable set (imports have none)."""
+    return dict(value) if isinstance(value, dict) and value.get("model") else None
+
+
 def _sample_row(
     sources: list[tuple[StoredFile, str]],
     facts: dict[str, Any],
@@ -446,6 +473,7 @@ def _sample_row(
         descriptor_version=descriptors.SURFACE_DESCRIPTOR_VERSION,
         source=source,
         source_digest=digest,
+        material=_material(record.get("material")),
         capture={
             "method": record.get("method"),
             "integration": record.get("integration"),

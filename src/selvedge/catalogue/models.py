@@ -100,6 +100,9 @@ class Sample(Base):
 
     source_digest: Mapped[str] = mapped_column(String(64), unique=True)
     capture: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)  # method, statistics, lights…
+    # Shading beyond Lambert fitted at ingest (selvedge.capture.material.ShadingFit.to_dict()); None before 0007
+    # and for imported maps.
+    material: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True, default=None)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utc_now, index=True)
     updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utc_now, onupdate=utc_now)
 

@@ -497,7 +497,7 @@ def open_catalogue(root: Path, *, url: str | None = None, create: bool = True,
 
 
 #: The newest migration's revision (tests check it is Alembic's head).
-HEAD_REVISION = "0006"
+HEAD_REVISION = "0007"
 
 
 def schema_revision(engine: Engine) -> str | None:

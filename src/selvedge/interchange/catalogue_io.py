@@ -51,6 +51,7 @@ def material_from_sample(catalogue: Catalogue, sample_id: str, *, tile: bool = F
         pixel_size = sample.pixel_size_mm
         has_repeat = sample.repeat_x_mm is not None
         repeat_facts = (sample.capture or {}).get("repeat")
+        shading = sample.material if isinstance(sample.material, dict) else None
         fabric_repeat = ((float(sample.repeat_x_mm), float(sample.repeat_y_mm))
                          if sample.repeat_x_mm is not None and sample.repeat_y_mm is not None else None)
     if not pixel_size:
@@ -72,7 +73,7 @@ def material_from_sample(catalogue: Catalogue, sample_id: str, *, tile: bool = F
         albedo = np.ascontiguousarray(albedo[..., :3])  # opaque everywhere: no alpha to export
     metadata = {**fields, "id": sample_id}
     whole = Material(albedo=albedo, normal=normal, height=height, gloss=gloss, pixel_size_mm=pixel_size,
-                     metadata=metadata, sample_id=sample_id, fabric_repeat_mm=fabric_repeat)
+                     metadata=metadata, sample_id=sample_id, fabric_repeat_mm=fabric_repeat, shading=shading)
     if not (tile and has_repeat):
         return whole
     # The ingest found it on the same data, so a reliable repeat is there (else the whole capture).

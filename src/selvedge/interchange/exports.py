@@ -9,7 +9,11 @@ SHA-256 of every map it holds).
 
 from __future__ import annotations
 
+import json
+from dataclasses import replace
+from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 from selvedge.catalogue.downloads import SampleDownloads, file_name, sample_downloads, source_for
 from selvedge.catalogue.store import Catalogue
@@ -18,7 +22,7 @@ from selvedge.interchange.formats import FORMATS, RESOLUTIONS
 from selvedge.interchange.package import Package, ZipPackage
 
 __all__ = ["FORMATS", "RESOLUTIONS", "NoSuchSample", "export_filename", "export_package", "export_sample",
-           "sample_export"]
+           "sample_export", "sample_shading"]
 
 
 class NoSuchSample(InputError):
@@ -42,7 +46,32 @@ def export_package(downloads: SampleDownloads, fmt: str, resolution: str = "full
     _check_format(fmt)
     source = source_for(fmt, downloads.has_tile)
     maps = downloads.mapset(source, resolution)
-    return FORMATS[fmt].assemble(maps, downloads.info(resolution))
+    info = replace(downloads.info(resolution), shading=sample_shading(downloads))
+    return FORMATS[fmt].assemble(maps, info)
+
+
+def sample_shading(downloads: SampleDownloads) -> dict[str, Any] | None:
+    """The sample's fitted shading parameters, as its capture record holds them (None: none were fitted).
+
+    The ingest writes the fit into the capture record it stores (``capture/record``) and into the sample's
+    ``material`` column, the same dict; the record is read here (a small JSON blob, cached by its digest),
+    so an export needs no database session.
+    """
+    row = downloads.files.get("capture/record")
+    if row is None:
+        return None
+    value = _record_material(str(downloads.blobs.path(row.digest)), row.digest)
+    return dict(value) if value is not None else None
+
+
+@lru_cache(maxsize=1024)
+def _record_material(path: str, digest: str) -> dict[str, Any] | None:
+    try:
+        record = json.loads(Path(path).read_bytes())
+    except (OSError, ValueError):
+        return None
+    value = record.get("material") if isinstance(record, dict) else None
+    return value if isinstance(value, dict) and value.get("model") else None
 
 
 def export_filename(downloads: SampleDownloads, fmt: str, resolution: str) -> str:

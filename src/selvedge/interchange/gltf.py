@@ -36,7 +36,10 @@ Material
     green channel of ``metallicRoughnessTexture`` (blue, metalness, is 0) — or, without a gloss map, the
     uniform matte roughness as ``roughnessFactor`` and no texture; the normal map as an 8-bit PNG by
     default (what WebGL samples anyway; ``normal_bits=16`` keeps the source's 16 bits) in
-    ``normalTexture``; ``KHR_materials_sheen`` with the viewer's cloth sheen (see :data:`SHEEN_COLOR`).
+    ``normalTexture``; ``KHR_materials_sheen`` with the viewer's cloth sheen (see :data:`SHEEN_COLOR`), or,
+    for a sample whose shading was fitted at ingest, the fitted sheen with ``KHR_materials_specular`` and
+    ``KHR_materials_anisotropy`` where they apply (:func:`shading_extensions`; the fit itself in the
+    material's ``extras.selvedge_shading``).
     ``doubleSided``: a swatch is a sheet, seen from both sides. The height map has no place in core
     glTF and is not written.
 
@@ -92,6 +95,44 @@ MAX_SEGMENTS = 1024
 #: narrow, bright rim (lower values).
 SHEEN_COLOR = (0.6, 0.6, 0.6)
 SHEEN_ROUGHNESS = 0.45
+
+#: ``KHR_materials_specular``'s dielectric reflectance at normal incidence (IOR 1.5) that its factor scales.
+DIELECTRIC_F0 = 0.04
+
+
+def shading_extensions(shading) -> dict[str, Any]:
+    """The material's ``KHR_materials_*`` extensions for a sample's fitted shading (None: the viewer's sheen only).
+
+    * ``KHR_materials_sheen``: the fitted ``sheen_colour`` (each channel clamped to [0, 1]) and
+      ``sheen_roughness`` — the same Charlie sheen (:mod:`selvedge.capture.material`), so the factors are
+      the fit's; a sample with no sheen found gets colour 0 (no sheen).
+    * ``KHR_materials_specular`` (only with a highlight): ``specularFactor`` = F0 / 0.04 with F0 the
+      reflectance whose GGX highlight at normal incidence peaks where the fitted Blinn-Phong one does,
+      ``F0 = 4 α² s`` (α = √(2 / (m + 2)), Walter et al.), clamped to [0, 1].
+    * ``KHR_materials_anisotropy`` (only when anisotropic): ``anisotropyStrength`` the fitted strength (the
+      same definition) and ``anisotropyRotation`` its angle in radians, counter-clockwise from the tangent
+      (+x, the image's right, toward the bitangent +y, the image's up: the capture's angle).
+    """
+    if shading is None:
+        return {"KHR_materials_sheen": {"sheenColorFactor": list(SHEEN_COLOR), "sheenRoughnessFactor": SHEEN_ROUGHNESS}}
+    colour = [min(1.0, max(0.0, float(v))) for v in shading.get("sheen_colour") or (0.0, 0.0, 0.0)]
+    roughness = shading.get("sheen_roughness")
+    extensions: dict[str, Any] = {"KHR_materials_sheen": {
+        "sheenColorFactor": colour,
+        "sheenRoughnessFactor": float(roughness) if roughness is not None else SHEEN_ROUGHNESS,
+    }}
+    specular = float(shading.get("specular") or 0.0)
+    shininess = shading.get("shininess")
+    if specular > 0 and shininess:
+        alpha2 = 2.0 / (float(shininess) + 2.0)
+        extensions["KHR_materials_specular"] = {"specularFactor": min(1.0, 4.0 * alpha2 * specular / DIELECTRIC_F0)}
+        strength = float(shading.get("anisotropy") or 0.0)
+        angle = shading.get("anisotropy_angle")
+        if strength > 0 and angle is not None:
+            extensions["KHR_materials_anisotropy"] = {"anisotropyStrength": min(1.0, strength),
+                                                      "anisotropyRotation": math.radians(float(angle))}
+    return extensions
+
 
 # glTF enums.
 _FLOAT, _UNSIGNED_SHORT, _UNSIGNED_INT = 5126, 5123, 5125
@@ -185,9 +226,10 @@ def glb_package(maps: MapSet, info: ExportInfo, *, size_mm: float | Sequence[flo
         "normalTexture": {"index": builder.texture(normal_part, "normal"),
                           "extensions": {"KHR_texture_transform": {"scale": scale}}},
         "doubleSided": True,
-        "extensions": {"KHR_materials_sheen": {"sheenColorFactor": list(SHEEN_COLOR),
-                                               "sheenRoughnessFactor": SHEEN_ROUGHNESS}},
+        "extensions": shading_extensions(info.shading),
     }
+    if info.shading is not None:
+        gltf_material["extras"] = {"selvedge_shading": _json_safe(dict(info.shading))}
     if facts.masked:
         gltf_material["alphaMode"] = "MASK"
         gltf_material["alphaCutoff"] = 0.5
@@ -200,7 +242,7 @@ def glb_package(maps: MapSet, info: ExportInfo, *, size_mm: float | Sequence[flo
     asset["extras"] = _asset_extras(info, facts, width_mm, height_mm, digests)
     document: dict[str, Any] = {
         "asset": asset,
-        "extensionsUsed": ["KHR_materials_sheen", "KHR_texture_transform"],
+        "extensionsUsed": sorted({*gltf_material["extensions"], "KHR_texture_transform"}),
         "scene": 0,
         "scenes": [{"name": info.name, "nodes": [0]}],
         "nodes": [{"name": info.name, "mesh": 0}],

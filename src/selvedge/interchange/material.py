@@ -41,6 +41,9 @@ class Material:
         ``repeat_mm`` is None); None: the same as ``repeat_mm``.
     licence : dict or None
         The sample's licence (``{"id", "name", "url", "inherited"}``), written into every export.
+    shading : mapping or None
+        The sample's shading beyond Lambert (specular, anisotropy, sheen) as
+        :meth:`selvedge.capture.material.ShadingFit.to_dict` gives it; None: not fitted.
     file_digests : dict
         For a Material read from a file: the SHA-256 of each image file it was read from (name → digest), by
         which an import recognises a file exported from the catalogue.
@@ -57,6 +60,7 @@ class Material:
     fabric_repeat_mm: tuple[float, float] | None = None
     licence: Mapping[str, Any] | None = None
     file_digests: dict[str, str] = field(default_factory=dict)
+    shading: Mapping[str, Any] | None = None
 
     def __post_init__(self) -> None:
         check_material(self)

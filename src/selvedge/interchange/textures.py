@@ -163,7 +163,8 @@ class ExportInfo:
 
     ``repeat_mm`` is the fabric's repeat as the catalogue records it (also when the maps are the whole
     capture); ``created`` and ``modified`` date the export's document (and a zip's entries); ``resolution``
-    names the level (``1k``, ``2k``, ``full``).
+    names the level (``1k``, ``2k``, ``full``); ``shading`` is the sample's fitted specular, anisotropy and
+    sheen (:meth:`selvedge.capture.material.ShadingFit.to_dict`), None when it has none (exports as before).
     """
 
     name: str
@@ -174,11 +175,13 @@ class ExportInfo:
     created: datetime | None = None
     modified: datetime | None = None
     resolution: str | None = None
+    shading: Mapping[str, Any] | None = None
 
     @classmethod
     def of(cls, material: Material, *, created: datetime | None = None) -> ExportInfo:
         return cls(name=material.name, metadata=material.metadata, sample_id=material.sample_id,
-                   licence=material.licence, repeat_mm=material.fabric_repeat, created=created, modified=created)
+                   licence=material.licence, repeat_mm=material.fabric_repeat, created=created, modified=created,
+                   shading=material.shading)
 
 
 def provenance(info: ExportInfo, facts: MapFacts, digests: Mapping[str, str]) -> dict[str, Any]:

@@ -280,10 +280,41 @@ def _custom(info: ExportInfo, facts: MapFacts, metadata: Mapping[str, Any], dige
             "normal": "tangent space, (n + 1) / 2, OpenGL convention (x right, y up, z out)",
             "displacement": "mm, relative to the mean height; larger is nearer the viewer",
             "roughness_from_gloss": {"matte": MATTE_ROUGHNESS, "gloss_effect": GLOSS_EFFECT},
-            "sheen_roughness": SHEEN_ROUGHNESS,
+            "sheen_roughness": SHEEN_ROUGHNESS if info.shading is None or info.shading.get("sheen_roughness") is None
+            else info.shading["sheen_roughness"],
         },
+        # The sample's fitted specular, anisotropy and sheen (selvedge.capture.material), None when not fitted.
+        "shading": dict(info.shading) if info.shading is not None else None,
         "provenance": provenance(info, facts, digests),
     }
+
+
+def _shading_fields(shading: Mapping[str, Any] | None) -> dict[str, Any]:
+    """U3M's specular, sheen and anisotropy constants: the viewer's defaults, or the sample's fitted shading.
+
+    From a fit (:mod:`selvedge.capture.material`): ``specular_value`` is the reflectance F0 = 4 α² s of the
+    GGX highlight that peaks like the fitted one (as the glTF export's ``KHR_materials_specular``) on U3M's
+    0–8 % scale, clamped to [0, 1] (the default 0.5, 4 %, without a highlight); ``sheen_value`` the
+    brightest channel of the fitted sheen colour, ``sheen_tint`` 0 (U3M tints toward the base colour, not
+    toward a colour of its own: the colour itself is in the custom section); ``anisotropy_value`` the
+    strength and ``anisotropy_rotation`` its angle as U3M's fraction of a turn (degrees / 360).
+    """
+    if shading is None:
+        return {"specular_value": _number(SPECULAR_VALUE), "specular_tint": _number(0),
+                "sheen_value": _number(SHEEN_VALUE), "sheen_tint": _number(SHEEN_TINT),
+                "anisotropy_value": _number(0), "anisotropy_rotation": _number(0)}
+    specular = float(shading.get("specular") or 0.0)
+    shininess = shading.get("shininess")
+    value = SPECULAR_VALUE
+    if specular > 0 and shininess:
+        value = min(1.0, 4.0 * (2.0 / (float(shininess) + 2.0)) * specular / 0.08)
+    sheen = max(0.0, min(1.0, max(float(v) for v in shading.get("sheen_colour") or (0.0,))))
+    strength = float(shading.get("anisotropy") or 0.0) if specular > 0 else 0.0
+    angle = shading.get("anisotropy_angle")
+    rotation = (float(angle) % 360.0) / 360.0 if strength > 0 and angle is not None else 0.0
+    return {"specular_value": _number(round(value, 6)), "specular_tint": _number(0),
+            "sheen_value": _number(round(sheen, 6)), "sheen_tint": _number(0),
+            "anisotropy_value": _number(round(min(1.0, strength), 6)), "anisotropy_rotation": _number(round(rotation, 6))}
 
 
 def u3m_document(
@@ -351,13 +382,8 @@ def document_of(facts: MapFacts, info: ExportInfo, *, texture_paths: Mapping[str
         "roughness": _number(facts.roughness_mean,
                              _scalar(paths.get("roughness") if facts.has_gloss else None, image)),
         "metalness": _number(0),
-        "specular_value": _number(SPECULAR_VALUE),
-        "specular_tint": _number(0),
+        **_shading_fields(info.shading),
         "ior": _number(IOR),
-        "sheen_value": _number(SHEEN_VALUE),
-        "sheen_tint": _number(SHEEN_TINT),
-        "anisotropy_value": _number(0),
-        "anisotropy_rotation": _number(0),
         "clearcoat_value": _number(0),
         "clearcoat_roughness": _number(0),
         "clearcoat_normal": {"constant": flat, "texture": None},

@@ -70,6 +70,17 @@ def _colourway(base: str, other: Sample, linked: bool) -> schemas.ColourwayLink:
         thumbnail=_thumbnail(base, other), linked=linked, links=schemas.SummaryLinks(self=sample_url(base, other.id)))
 
 
+def _material(sample: Sample) -> schemas.ShadingMaterial | None:
+    """The sample's fitted shading parameters (None: fitted before 0007, imported, or unreadable)."""
+    value = getattr(sample, "material", None)
+    if not isinstance(value, dict):
+        return None
+    try:
+        return schemas.ShadingMaterial.model_validate(value)
+    except ValueError:
+        return None
+
+
 def sample_public(request: Request, sample: Sample, *, registry: FieldRegistry = FIELDS, default_licence: str = "",
                   colourways: Sequence[tuple[Sample, bool]] = ()) -> BaseModel:
     """The API body of one sample (the registry's fields, its files, rights and colourways)."""
@@ -109,6 +120,7 @@ def sample_public(request: Request, sample: Sample, *, registry: FieldRegistry =
         rights=schemas.Rights(licence=schemas.LicenceInfo(**licence.as_dict()), inherited=inherited),
         colourways=[_colourway(base, other, linked) for other, linked in colourways],
         capture=schemas.CaptureInfo.model_validate(capture),
+        material=_material(sample),
         files=files,
         links=schemas.SampleLinks(
             self=self_url,

@@ -123,6 +123,40 @@ class CaptureInfo(BaseModel):
     warnings: list[str] | None = Field(None, description="Warnings the capture raised.")
 
 
+class ShadingMaterial(BaseModel):
+    """Shading beyond Lambert, fitted once per sample at ingest from the capture's photographs.
+
+    The model (``selvedge-shading-1``, :mod:`selvedge.capture.material`): a white specular lobe
+    ``specular · max(0, n·h)^shininess``, stretched along ``anisotropy_angle`` by ``anisotropy`` (the
+    Ashikhmin–Shirley exponent, strength as in glTF's KHR_materials_anisotropy), and the Charlie sheen of
+    three.js / KHR_materials_sheen with ``sheen_colour`` and ``sheen_roughness``, all on the scale of the
+    albedo.  A lobe the photographs do not show significantly has weight 0 and null shape parameters.
+    """
+
+    model: str = Field(description="Name and version of the shading model the parameters belong to.",
+                       examples=["selvedge-shading-1"])
+    specular: float = Field(description="Weight of the white specular highlight, in the albedo's linear units "
+                                        "(0: none found).", examples=[0.25])
+    shininess: float | None = Field(None, description="Blinn-Phong power of the highlight (across the anisotropy "
+                                                      "direction); null without a highlight.", examples=[50.0])
+    roughness: float | None = Field(None, description="The same as a perceptual (glTF) roughness, "
+                                                      "sqrt(sqrt(2 / (shininess + 2))); null without a highlight.")
+    anisotropy: float = Field(description="Strength of the highlight's stretch along anisotropy_angle, 0 (isotropic) "
+                                          "to 1, as KHR_materials_anisotropy's anisotropyStrength.")
+    anisotropy_angle: float | None = Field(None, description="Direction of the stretch in the image plane, degrees "
+                                                             "in [0, 180) counter-clockwise from the image's +x "
+                                                             "(right); null when isotropic.")
+    sheen_colour: list[float] = Field(description="Linear RGB sheen colour (KHR_materials_sheen's sheenColorFactor); "
+                                                  "zeros: no sheen found.", examples=[[0.5, 0.45, 0.4]])
+    sheen_roughness: float | None = Field(None, description="Sheen roughness in (0, 1] (sheenRoughnessFactor); null "
+                                                            "without sheen.")
+    pixels: int = Field(description="Pixels the fit pooled.")
+    observations: int = Field(description="Pixel-and-light observations the fit used (lit, unsaturated, unshadowed).")
+    rms_lambert: float = Field(description="RMS of photograph − albedo · max(0, n·l) over those observations, "
+                                           "linear units.")
+    rms: float = Field(description="RMS that remains after the fit (about the image noise when the model fits).")
+
+
 class FileLink(BaseModel):
     url: str = Field(description="Content-addressed URL of the file (immutable, cacheable).",
                      examples=["/files/9f86d081884c7d659a2feaa0c55ad015a3bf4f1b2b0b822cd15d6c15b0f00a08.png"])
@@ -195,6 +229,9 @@ class SamplePublicBase(BaseModel):
     rights: Rights
     colourways: list[ColourwayLink] = Field(description="The same article in other colours, linked both ways.")
     capture: CaptureInfo
+    material: ShadingMaterial | None = Field(
+        None, description="Specular, anisotropy and sheen fitted from the capture's photographs; null for samples "
+                          "stored before it was fitted and for imported maps.")
     files: dict[str, FileLink] = Field(
         description=(
             "Files by role: map/albedo, map/normal, map/height, map/height-float, map/gloss, map/confidence, "

@@ -68,6 +68,10 @@ def synthesize(
     lights=None,
     specular: float = 0.0,
     shininess: float = 40.0,
+    anisotropy: float = 0.0,
+    anisotropy_angle: float = 0.0,
+    sheen_colour=None,
+    sheen_roughness: float = 0.5,
     ambient: float = 0.0,
     cast_shadows: bool = False,
     noise: float = 0.0,
@@ -103,6 +107,10 @@ def synthesize(
         tilt at 45° slant.
     specular, shininess, ambient, cast_shadows, noise
         Rendering options, see :func:`render` (noise is drawn from ``seed``).
+    anisotropy, anisotropy_angle, sheen_colour, sheen_roughness
+        The anisotropic highlight and the sheen, see :func:`render`; the
+        defaults render neither.  Recorded in ``truth/truth.json`` (``render``
+        and, as the shading fit reports them, ``material``).
     colours : optional
         Yarn colours, sRGB hex strings or RGB triples (warp, weft for woven
         kinds); default a palette per kind.
@@ -142,6 +150,11 @@ def synthesize(
     options = {
         "specular": float(specular),
         "shininess": float(shininess),
+        "anisotropy": float(anisotropy),
+        "anisotropy_angle": float(anisotropy_angle),
+        "sheen_colour": None if sheen_colour is None else [float(v) for v in np.broadcast_to(
+            np.asarray(sheen_colour, float), (3,))],
+        "sheen_roughness": float(sheen_roughness),
         "ambient": float(ambient),
         "cast_shadows": bool(cast_shadows),
         "noise": float(noise),

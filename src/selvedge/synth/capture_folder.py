@@ -190,6 +190,28 @@ def _default_metadata(surface: Surface, pixel_size_mm: float) -> dict:
     }
 
 
+def shading_truth(options: Mapping) -> dict:
+    """The lobes a render used, as :class:`~selvedge.capture.material.ShadingFit` names them (absent: 0 / None)."""
+    from selvedge.capture.material import MODEL, shininess_roughness
+
+    specular = float(options.get("specular") or 0.0)
+    shininess = float(options.get("shininess", 40.0))
+    anisotropy = float(options.get("anisotropy") or 0.0) if specular > 0 else 0.0
+    colour = options.get("sheen_colour")
+    sheen = [0.0, 0.0, 0.0] if colour is None else [float(v) for v in np.broadcast_to(np.asarray(colour, float), (3,))]
+    has_sheen = any(v > 0 for v in sheen)
+    return {
+        "model": MODEL,
+        "specular": specular,
+        "shininess": shininess if specular > 0 else None,
+        "roughness": shininess_roughness(shininess) if specular > 0 else None,
+        "anisotropy": anisotropy,
+        "anisotropy_angle": float(options.get("anisotropy_angle") or 0.0) % 180.0 if anisotropy > 0 else None,
+        "sheen_colour": sheen,
+        "sheen_roughness": float(options.get("sheen_roughness", 0.5)) if has_sheen else None,
+    }
+
+
 def _saturated_fraction(image: np.ndarray) -> float:
     """Fraction of pixels with some channel at or above full scale (clipped when written)."""
     clipped = image[..., 0] >= 1.0
@@ -450,11 +472,15 @@ def write_capture_folder(
                 for k in range(count)
             ],
             "render": {
-                "model": "i = e * (albedo * max(0, l.n) + specular * max(0, n.h)^shininess) * visible "
-                "+ ambient * albedo + noise",
+                "model": "i = e * (albedo * max(0, l.n) + specular * max(0, n.h)^shininess "
+                "+ sheen_colour * pi D_charlie(n.h) V_neubelt max(0, l.n)) * visible + ambient * albedo + noise; "
+                "with anisotropy the power is the Ashikhmin-Shirley exponent along anisotropy_angle "
+                "(selvedge.capture.material)",
                 "rendered_by_writer": rendered,
                 **{k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in effective.items()},
             },
+            # The shading parameters in the form selvedge.capture.material.fit_shading reports them.
+            "material": shading_truth(effective),
             "files": {"images": files, "dark": dark, "truth": truth_files + shadow_files},
         }
         (truth / "truth.json").write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")

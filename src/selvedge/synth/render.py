@@ -2,12 +2,16 @@
 
 Per light k with unit direction l (toward the light) and intensity e::
 
-    i = g · (e · f · [ρ · max(0, l·n) + s · max(0, n·h)^m · [l·n > 0]] · v  +  a · ρ)  +  noise
+    i = g · (e · f · [ρ · max(0, l·n) + (s · max(0, n·h)^m + c · S) · [l·n > 0]] · v  +  a · ρ)  +  noise
 
 ρ the linear albedo, n the ground-truth normal (exactly ``surface.normal``),
 h = normalise(l + (0, 0, 1)) the Blinn-Phong half vector for an orthographic
 camera on +z, s the white specular weight, m the shininess, v ∈ {0, 1}
-visibility from cast shadows and a the ambient term.  For near lights, l, h
+visibility from cast shadows and a the ambient term.  With ``anisotropy`` the
+power m becomes the Ashikhmin–Shirley exponent of a highlight stretched along
+a direction in the image plane, and ``sheen_colour`` c adds the Charlie sheen
+S = π D(n·h) V max(0, l·n) (both as in :mod:`selvedge.capture.material`,
+whose lobe functions are used here).  For near lights, l, h
 and the falloff f (inverse square and LED emission, 1 at the frame's centre)
 are per pixel; otherwise f = 1.  g is the lens's vignetting (1 without).
 With the defaults
@@ -24,6 +28,7 @@ import cv2
 import numpy as np
 
 from selvedge.capture.lights import NearLights, direction_from_tilt_slant, pixel_points
+from selvedge.capture.material import charlie_sheen, specular_lobe
 from selvedge.synth.surfaces import Surface
 
 
@@ -136,6 +141,10 @@ def render(
     ambient: float = 0.0,
     specular: float = 0.0,
     shininess: float = 40.0,
+    anisotropy: float = 0.0,
+    anisotropy_angle: float = 0.0,
+    sheen_colour=None,
+    sheen_roughness: float = 0.5,
     cast_shadows: bool = False,
     noise: float = 0.0,
     seed: int = 0,
@@ -169,6 +178,18 @@ def render(
     specular, shininess : float
         White Blinn-Phong highlight ``specular * max(0, n·h)^shininess``,
         only where the pixel faces the light.
+    anisotropy, anisotropy_angle : float
+        Stretch the highlight along a direction in the image plane (degrees
+        counter-clockwise from +x): strength in [0, 1) as in
+        ``KHR_materials_anisotropy``, the power along it from
+        :func:`~selvedge.capture.material.anisotropic_exponent` (0: plain
+        Blinn-Phong, computed as before).
+    sheen_colour : float or (3,) linear RGB, optional
+        Adds the Charlie sheen ``c · π D(n·h) V(n·l, n·v) max(0, n·l)``
+        (:func:`~selvedge.capture.material.charlie_sheen`, three.js's sheen);
+        None (the default) or 0: no sheen.
+    sheen_roughness : float
+        The sheen's roughness r in (0, 1] (distribution α = r²).
     cast_shadows : bool
         Zero the light's diffuse and specular terms where the height field
         blocks it (:func:`cast_shadow_mask`).
@@ -225,6 +246,17 @@ def render(
         raise ValueError("cast_shadows needs the height field: pass a Surface or (normals, albedo, height)")
     if specular < 0 or ambient < 0 or noise < 0 or shininess <= 0:
         raise ValueError("specular, ambient and noise must be >= 0 and shininess > 0")
+    if not 0.0 <= anisotropy < 1.0:
+        raise ValueError(f"anisotropy is a strength in [0, 1), got {anisotropy}; 0 renders an isotropic highlight")
+    sheen = None
+    if sheen_colour is not None:
+        sheen = np.broadcast_to(np.asarray(sheen_colour, np.float32), (3,)).copy()
+        if not np.all(np.isfinite(sheen)) or np.any(sheen < 0):
+            raise ValueError(f"sheen_colour must be a non-negative linear RGB triple or scalar, got {sheen_colour!r}")
+        if not np.any(sheen > 0):
+            sheen = None
+    if sheen is not None and not 0.0 < sheen_roughness <= 1.0:
+        raise ValueError(f"sheen_roughness must be in (0, 1], got {sheen_roughness}")
 
     near = lights if isinstance(lights, NearLights) else None
     if near is not None:
@@ -284,13 +316,30 @@ def render(
                 half /= np.linalg.norm(half, axis=1, keepdims=True)
                 ndoth = np.einsum("nc,nc->n", flat, half).reshape(rows, cols)
             dark = (ndoth <= spec_floor) | (shade <= 0)  # no highlight facing away or in a cast shadow
-            np.maximum(ndoth, spec_floor, out=ndoth)
-            spec = np.power(ndoth, np.float32(shininess))
+            if anisotropy > 0:
+                half_field = half if near is None else half.reshape(rows, cols, 3)
+                spec = specular_lobe(normals, half_field, shininess=shininess, anisotropy=anisotropy,
+                                     anisotropy_angle=anisotropy_angle)
+            else:
+                np.maximum(ndoth, spec_floor, out=ndoth)
+                spec = np.power(ndoth, np.float32(shininess))
             spec *= np.float32(specular)
             spec[dark] = 0.0
             image += spec[..., None]
             if spec_terms is not None:
                 spec_terms[k] = spec
+        if sheen is not None:
+            if near is None:
+                half = L[k] + np.array([0.0, 0.0, 1.0])
+                half = (half / np.linalg.norm(half)).astype(np.float32)
+                sheen_ndoth = (flat @ half).reshape(rows, cols)
+            else:
+                half = directions + np.array([0.0, 0.0, 1.0], dtype=np.float32)
+                half /= np.linalg.norm(half, axis=1, keepdims=True)
+                sheen_ndoth = np.einsum("nc,nc->n", flat, half).reshape(rows, cols)
+            # shade is 0 facing away and in cast shadows, so the sheen is too.
+            term = charlie_sheen(sheen_ndoth, shade, normals[..., 2], roughness=sheen_roughness)
+            image += term[..., None] * sheen
         if not np.all(E[k] == 1.0):
             image *= E[k]
         if falloff is not None:

@@ -1,0 +1,682 @@
+"""Shading parameters beyond Lambert, fitted per sample: specular, anisotropy and sheen.
+
+Photometric stereo explains each pixel as Lambertian, ``ρ max(0, l·n)``; a
+fabric also has a specular highlight (fibres are glossy), a stretched highlight
+along the floats of satins and twills, and a sheen at grazing angles (the
+fuzz of fibre ends).  The viewer draws them with three.js's
+``MeshPhysicalMaterial``; this module gives the lobes (the same functions the
+synthetic renderer, :func:`selvedge.synth.render.render`, draws with) and
+:func:`fit_shading`, which fits one set of their parameters per sample from
+what the Lambertian model leaves in the photographs.
+
+The model
+---------
+In the capture frame (x right, y up, z toward the camera), for a pixel with
+unit normal n, albedo ρ, a light with unit direction l (toward it) and an
+orthographic camera on v = (0, 0, 1), with h = normalise(l + v)::
+
+    i = ρ max(0, l·n) + [l·n > 0] · (s · B(n, h) + c · S(n, l, h))
+
+* **Specular** ``B = max(0, n·h)^e(h)`` — Blinn-Phong (white, weight s, power
+  m, ``e = m``) when isotropic; with anisotropy the Ashikhmin–Shirley
+  exponent ``e(h) = (m_t (h·t)² + m (h·b)²) / (1 − (n·h)²)``, t the
+  anisotropy direction (angle θ in the image plane, counter-clockwise from
+  +x, projected onto the tangent plane) and b = n × t.  The strength a is
+  that of ``KHR_materials_anisotropy``: with the GGX roughness of the power,
+  ``α = √(2 / (m + 2))`` (Walter et al. 2007), the roughness along t is
+  ``α_t = α + (1 − α) a²`` and ``m_t = 2 / α_t² − 2``; a = 0 is exactly
+  Blinn-Phong, larger a stretches the highlight along t.
+* **Sheen** ``S = π D(n·h) V(n·l, n·v) max(0, n·l)`` with sheen colour c (RGB)
+  and roughness r: the Charlie distribution of Estevez & Kulla,
+  ``D = (2 + 1/r²) sin(θ_h)^(1/r²) / 2π`` (sin²θ_h floored at 2⁻⁷), and
+  Neubelt & Pettineo's visibility ``V = 1 / (4 (n·l + n·v − (n·l)(n·v)))`` —
+  three.js's ``BRDF_Sheen`` and ``KHR_materials_sheen``.  The factor π puts
+  it on the scale of ``ρ max(0, l·n)`` (the Lambertian BRDF is ρ/π), so c
+  and r are the extension's ``sheenColorFactor`` and ``sheenRoughnessFactor``.
+
+References
+----------
+M. Ashikhmin and P. Shirley, "An anisotropic Phong BRDF model", Journal of
+Graphics Tools 5(2), 2000.
+A. C. Estevez and C. Kulla, "Production friendly microfacet sheen BRDF",
+SIGGRAPH 2017 course "Physically based shading in theory and practice".
+D. Neubelt and M. Pettineo, "Crafting a next-gen material pipeline for The
+Order: 1886", SIGGRAPH 2013 course.
+B. Walter, S. Marschner, H. Li and K. Torrance, "Microfacet models for
+refraction through rough surfaces", EGSR 2007.
+G. H. Golub and V. Pereyra, "Separable nonlinear least squares: the variable
+projection method and its applications", Inverse Problems 19(2), 2003.
+Khronos, ``KHR_materials_sheen``, ``KHR_materials_anisotropy`` and
+``KHR_materials_specular`` glTF extensions.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from scipy import optimize, stats
+
+__all__ = [
+    "MODEL",
+    "ShadingFit",
+    "anisotropic_exponent",
+    "charlie_sheen",
+    "fit_shading",
+    "fit_shading_pixels",
+    "shininess_roughness",
+    "specular_lobe",
+]
+
+#: The name and version of the model the parameters belong to (stored with them).
+MODEL = "selvedge-shading-1"
+
+#: sin²θ_h floor of three.js's Charlie distribution (keeps the power finite at n·h = 1).
+_SIN2_FLOOR = 0.0078125
+#: Below this n·h the highlight is negligible (as in the renderer): zero, not a denormal power.
+_SPEC_FLOOR = 1e-30
+
+
+def shininess_roughness(shininess: float) -> float:
+    """Perceptual (glTF) roughness √α of a Blinn-Phong power, ``α = √(2 / (m + 2))`` (Walter et al. 2007)."""
+    return float(math.sqrt(math.sqrt(2.0 / (float(shininess) + 2.0))))
+
+
+def anisotropic_exponent(shininess: float, strength: float) -> float:
+    """The power m_t along the anisotropy direction for power m across it and strength a (see the module)."""
+    alpha = math.sqrt(2.0 / (float(shininess) + 2.0))
+    alpha_t = alpha + (1.0 - alpha) * float(strength) ** 2
+    return max(2.0 / (alpha_t * alpha_t) - 2.0, 0.0)
+
+
+def specular_lobe(
+    normals: np.ndarray,
+    half: np.ndarray,
+    *,
+    shininess: float,
+    anisotropy: float = 0.0,
+    anisotropy_angle: float = 0.0,
+) -> np.ndarray:
+    """The specular term ``max(0, n·h)^e(h)`` (weight 1) for normals (..., 3) and half vectors (..., 3).
+
+    Parameters
+    ----------
+    normals, half : ndarray, shape (..., 3)
+        Unit normals and unit half vectors, broadcast against each other.
+    shininess : float
+        Blinn-Phong power m (across the anisotropy direction).
+    anisotropy : float
+        Strength a in [0, 1); 0 is plain Blinn-Phong (computed as ``(n·h)^m``).
+    anisotropy_angle : float
+        Direction t in the image plane, degrees counter-clockwise from +x.
+
+    Returns
+    -------
+    ndarray, shape of the broadcast (...,)
+        float32 when the inputs are float32; 0 where n·h <= 0.
+    """
+    n = np.asarray(normals)
+    h = np.asarray(half)
+    dtype = np.result_type(n.dtype, h.dtype, np.float32)
+    ndoth = np.einsum("...c,...c->...", n, h).astype(dtype, copy=False)
+    floor = dtype.type(_SPEC_FLOOR ** (1.0 / max(float(shininess), 1e-6)))
+    dark = ndoth <= floor
+    base = np.maximum(ndoth, floor)
+    if anisotropy <= 0:
+        value = np.power(base, dtype.type(shininess))
+    else:
+        m_t = anisotropic_exponent(shininess, anisotropy)
+        theta = math.radians(float(anisotropy_angle))
+        t = np.array([math.cos(theta), math.sin(theta), 0.0], dtype)
+        tangent = t - np.einsum("...c,c->...", n, t)[..., None] * n  # t projected onto the tangent plane
+        tangent = tangent / np.maximum(np.linalg.norm(tangent, axis=-1, keepdims=True), dtype.type(1e-12))
+        ht = np.einsum("...c,...c->...", h, tangent)
+        across = np.maximum(1.0 - ndoth * ndoth, 0.0)  # (h·t)² + (h·b)²
+        with np.errstate(invalid="ignore", divide="ignore"):
+            share = np.where(across > 1e-12, np.minimum(ht * ht / np.maximum(across, 1e-30), 1.0), 0.5)
+        exponent = (m_t * share + float(shininess) * (1.0 - share)).astype(dtype)
+        value = np.power(base, exponent)
+    value = np.asarray(value, dtype)
+    value[dark] = 0.0
+    return value
+
+
+def charlie_sheen(ndoth: np.ndarray, ndotl: np.ndarray, ndotv: np.ndarray, *, roughness: float) -> np.ndarray:
+    """The sheen term ``π D(n·h) V(n·l, n·v) max(0, n·l)`` (colour 1), three.js's ``BRDF_Sheen`` × π n·l.
+
+    Parameters
+    ----------
+    ndoth, ndotl, ndotv : ndarray
+        Cosines (broadcast); ``ndotl`` <= 0 gives 0.
+    roughness : float
+        Sheen roughness r in (0, 1]; the distribution's α = r².
+
+    Returns
+    -------
+    ndarray
+        Same dtype as ``ndoth`` (float32 or float64).
+    """
+    if not 0.0 < roughness <= 1.0:
+        raise ValueError(f"sheen roughness must be in (0, 1], got {roughness}; 0.3 to 0.8 suits most fabrics")
+    h = np.asarray(ndoth)
+    dtype = np.result_type(h.dtype, np.float32)
+    inv_alpha = 1.0 / (float(roughness) ** 2)
+    sin2 = np.maximum(1.0 - h * h, _SIN2_FLOOR)
+    distribution = (2.0 + inv_alpha) * np.power(sin2, 0.5 * inv_alpha) / (2.0 * math.pi)
+    nl = np.maximum(np.asarray(ndotl), 0.0)
+    nv = np.clip(np.asarray(ndotv), 1e-4, 1.0)
+    visibility = 1.0 / (4.0 * (nl + nv - nl * nv))
+    return np.asarray(math.pi * distribution * visibility * nl, dtype)
+
+
+@dataclass(frozen=True)
+class ShadingFit:
+    """One sample's shading parameters beyond Lambert (see :mod:`selvedge.capture.material`).
+
+    Attributes
+    ----------
+    specular : float
+        Weight s of the white specular lobe (linear units of the albedo); 0 when none was found.
+    shininess : float or None
+        Blinn-Phong power m (across the anisotropy direction); None without a specular lobe.
+    roughness : float or None
+        The same as a perceptual (glTF) roughness, :func:`shininess_roughness`.
+    anisotropy : float
+        Strength a in [0, 1) (``KHR_materials_anisotropy``'s); 0: isotropic.
+    anisotropy_angle : float or None
+        Direction of the stretched highlight in the image plane, degrees in [0, 180) counter-clockwise
+        from +x; None when isotropic.
+    sheen_colour : (float, float, float)
+        Linear RGB sheen colour c (``sheenColorFactor``); zeros when none was found.
+    sheen_roughness : float or None
+        Sheen roughness r (``sheenRoughnessFactor``); None without sheen.
+    pixels, observations : int
+        Pixels and (pixel, light) observations the fit pooled.
+    rms_lambert, rms : float
+        RMS of the residual photo − ρ max(0, l·n) over those observations, and what remains after the fit.
+    """
+
+    specular: float
+    shininess: float | None
+    roughness: float | None
+    anisotropy: float
+    anisotropy_angle: float | None
+    sheen_colour: tuple[float, float, float]
+    sheen_roughness: float | None
+    pixels: int
+    observations: int
+    rms_lambert: float
+    rms: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: the fields rounded to 6 significant digits, the model's name under ``model``."""
+
+        def tidy(value: Any) -> Any:
+            if isinstance(value, float):
+                return float(f"{value:.6g}")
+            if isinstance(value, (tuple, list)):
+                return [tidy(v) for v in value]
+            return value
+
+        return {"model": MODEL, **{key: tidy(value) for key, value in asdict(self).items()}}
+
+
+# --------------------------------------------------------------------------------------------- fitting
+
+
+class _Problem:
+    """Pooled observations with the Lambertian part removed, and the variable projection over the albedo."""
+
+    def __init__(self, residual, shade, weight, ndoth, ndotl, ndotv, normals, half):
+        self.residual = residual  # (C, K, P)
+        self.shade = shade  # (K, P) max(0, l·n)
+        self.weight = weight  # (K, P) 0/1 validity × robust weight
+        self.ndoth, self.ndotl, self.ndotv = ndoth, ndotl, ndotv
+        self.normals = normals  # (P, 3)
+        self.half = half  # (K, 1, 3) or (K, P, 3)
+        self._target: np.ndarray | None = None
+        self._project_setup()
+
+    def _project_setup(self) -> None:
+        ws = self.weight * self.shade
+        den = (ws * self.shade).sum(axis=0)
+        self._ws = ws
+        self._inv = np.where(den > 1e-12, 1.0 / np.maximum(den, 1e-12), 0.0)
+
+    def set_weight(self, weight: np.ndarray) -> None:
+        self.weight = weight
+        self._project_setup()
+        self._target = None
+
+    def project(self, x: np.ndarray) -> np.ndarray:
+        """x (..., K, P) minus its weighted fit by δ·max(0, l·n) per pixel (the albedo correction eliminated)."""
+        coefficient = (self._ws * x).sum(axis=-2) * self._inv
+        return x - coefficient[..., None, :] * self.shade
+
+    def bases(self, log_m: float, strength: float, angle: float, sheen_r: float) -> tuple[np.ndarray, np.ndarray]:
+        lobe = specular_lobe(self.normals[None], self.half, shininess=math.exp(log_m), anisotropy=strength,
+                             anisotropy_angle=angle)
+        lobe = np.where(self.ndotl > 0, lobe, 0.0)
+        sheen = charlie_sheen(self.ndoth, self.ndotl, self.ndotv, roughness=sheen_r)
+        return lobe, sheen
+
+    def solve_linear(self, lobe, sheen, *, use_specular=True, use_sheen=True):
+        """Non-negative (s, c_1 … c_C) for these bases, and the weighted residual (C, K, P).
+
+        The normal equations are summed directly (s is shared by the channels, each c_c has its own): a
+        (1 + C)² system, never a design matrix.
+        """
+        C = self.residual.shape[0]
+        if self._target is None:
+            self._target = self.project(self.residual)
+        rt = self._target
+        w = self.weight
+        columns: list[tuple[str, int]] = []
+        bt = self.project(lobe) if use_specular else None
+        qt = self.project(sheen) if use_sheen else None
+        if bt is not None:
+            columns.append(("b", -1))
+        if qt is not None:
+            columns += [("q", c) for c in range(C)]
+        if not columns:
+            return np.zeros(0), (rt * np.sqrt(w)).ravel()
+        size = len(columns)
+        gram = np.zeros((size, size))
+        rhs = np.zeros(size)
+        wb = None if bt is None else w * bt
+        wq = None if qt is None else w * qt
+        for i, (kind, c) in enumerate(columns):
+            if kind == "b":
+                assert wb is not None and bt is not None
+                gram[i, i] = C * float(np.sum(wb * bt))
+                rhs[i] = float(np.sum(wb[None] * rt))
+            else:
+                assert wq is not None and qt is not None
+                gram[i, i] = float(np.sum(wq * qt))
+                rhs[i] = float(np.sum(wq * rt[c]))
+                if bt is not None:
+                    gram[0, i] = gram[i, 0] = float(np.sum(wq * bt))
+        gram += np.eye(size) * (1e-12 * max(float(np.trace(gram)), 1e-30))
+        try:
+            upper = np.linalg.cholesky(gram).T
+            coefficients, _ = optimize.nnls(upper, np.linalg.solve(upper.T, rhs))
+        except np.linalg.LinAlgError:
+            coefficients = np.zeros(size)
+        fitted = rt.copy()
+        k = 0
+        if bt is not None:
+            fitted -= coefficients[0] * bt[None]
+            k = 1
+        if qt is not None:
+            for c in range(C):
+                fitted[c] -= coefficients[k + c] * qt
+        fitted *= np.sqrt(w)[None]
+        return coefficients, fitted.ravel()
+
+
+def _unit(vectors: np.ndarray) -> np.ndarray:
+    return vectors / np.maximum(np.linalg.norm(vectors, axis=-1, keepdims=True), 1e-12)
+
+
+def fit_shading_pixels(
+    observations: np.ndarray,
+    lights: np.ndarray,
+    normals: np.ndarray,
+    albedo: np.ndarray,
+    *,
+    saturation: float | None = None,
+    min_shading: float = 0.05,
+    significance: float = 1e-3,
+    anisotropy_floor: float = 0.15,
+) -> ShadingFit:
+    """:func:`fit_shading` on pixels already flattened and chosen: observations (K, P[, C]).
+
+    Parameters
+    ----------
+    observations : ndarray, shape (K, P) or (K, P, C)
+        Linear intensities divided by each light's intensity.
+    lights : ndarray, shape (K, 3) or (K, P, 3)
+        Unit vectors toward the lights, shared or per pixel (near lights).
+    normals : ndarray, shape (P, 3)
+    albedo : ndarray, shape (P,) or (P, C)
+    saturation, min_shading, significance, anisotropy_floor
+        As in :func:`fit_shading`.
+    """
+    obs = np.asarray(observations, np.float64)
+    if obs.ndim == 2:
+        obs = obs[..., None]
+    if obs.ndim != 3:
+        raise ValueError(f"observations must have shape (K, P) or (K, P, C), got {obs.shape}; flatten the images")
+    K, P, C = obs.shape
+    L = np.asarray(lights, np.float64)
+    if L.shape not in ((K, 3), (K, P, 3)):
+        raise ValueError(f"lights must have shape (K, 3) = ({K}, 3) or (K, P, 3), got {L.shape}; "
+                         "give one direction per photograph")
+    if K < 4:
+        raise ValueError(f"the shading fit needs at least 4 photographs under different lights, got {K}; "
+                         "add lights (8 around the swatch is typical)")
+    n = np.asarray(normals, np.float64)
+    if n.shape != (P, 3):
+        raise ValueError(f"normals must have shape (P, 3) = ({P}, 3), got {n.shape}")
+    rho = np.asarray(albedo, np.float64)
+    if rho.ndim == 1:
+        rho = rho[:, None]
+    if rho.shape == (P, 1) and C > 1:
+        rho = np.repeat(rho, C, axis=1)
+    if rho.shape != (P, C):
+        raise ValueError(f"albedo must have shape (P, C) = ({P}, {C}) or (P,), got {np.asarray(albedo).shape}")
+    L = _unit(L)
+    options = dict(saturation=saturation, min_shading=min_shading, significance=significance,
+                   anisotropy_floor=anisotropy_floor)
+    fit, _ = _fit_lobes(obs, L, n, rho, start=None, **options)
+    return fit
+
+
+def _fit_lobes(obs, L, n, rho, *, start, saturation, min_shading, significance, anisotropy_floor):
+    """One fit of the lobes for fixed normals and albedo: (ShadingFit, nonlinear parameters or None if matte)."""
+    K, P, C = obs.shape
+    Lp = L[:, None, :] if L.ndim == 2 else L
+    ndotl = np.einsum("kpc,pc->kp", np.broadcast_to(Lp, (K, P, 3)), n)
+    half = _unit(Lp + np.array([0.0, 0.0, 1.0]))
+    ndoth = np.einsum("kpc,pc->kp", np.broadcast_to(half, (K, P, 3)), n)
+    ndotv = n[:, 2][None, :]
+    shade = np.maximum(ndotl, 0.0)
+    predicted = rho.T[:, None, :] * shade[None]  # (C, K, P)
+    planes = np.moveaxis(obs, 2, 0)  # (C, K, P)
+    good_pixel = np.asarray(np.isfinite(n).all(axis=1) & np.isfinite(rho).all(axis=1))
+    finite = np.isfinite(planes).all(axis=0) & good_pixel[None, :]
+    valid = finite & (ndotl > min_shading)
+    if saturation is not None:  # (a relative 1e-6 below it: a float32 image clipped at 0.9 holds 0.8999999762)
+        valid &= ~(planes >= saturation * (1.0 - 1e-6)).any(axis=0)
+    # Lobes only add light: an observation far darker than the Lambertian prediction is cast into shadow.
+    valid &= np.nan_to_num(planes.sum(axis=0)) >= 0.5 * predicted.sum(axis=0)
+    residual = np.where(valid[None], np.nan_to_num(planes - predicted), 0.0)
+    used = int(valid.sum())
+    pixels = int((valid.sum(axis=0) >= 3).sum())
+    if used < 50 or pixels < 10:
+        raise ValueError(f"only {used} usable observations over {pixels} pixels (lit, unsaturated, unshadowed); "
+                         "give more pixels or check the lights and the normals")
+    valid &= (valid.sum(axis=0) >= 3)[None]  # the albedo correction needs a few lights per pixel
+    rms_lambert = float(np.sqrt((residual**2).sum(axis=0)[valid].sum() / max(valid.sum() * C, 1)))
+
+    problem = _Problem(residual, shade, valid.astype(np.float64), ndoth, ndotl, ndotv, np.nan_to_num(n), half)
+
+    def evaluate(x, **flags):
+        lobe, sheen = problem.bases(x[0], x[1], x[2], x[3])
+        return problem.solve_linear(lobe, sheen, **flags)
+
+    def cost(x, **flags) -> float:
+        return float(np.sum(evaluate(x, **flags)[1] ** 2))
+
+    # Start from a coarse grid (the cost has local minima in the power and the direction), then refine.
+    if start is None:
+        grid = [(math.log(m), 0.0, 0.0, r) for m in (8.0, 25.0, 80.0, 250.0) for r in (0.3, 0.55, 0.9)]
+        start = min(grid, key=cost)
+        turned = [(start[0], 0.6, angle, start[3]) for angle in (0.0, 45.0, 90.0, 135.0)]
+        start = min([start, *turned], key=cost)
+    start = tuple(float(v) for v in start)
+    lower = [math.log(2.0), 0.0, -np.inf, 0.1]
+    upper = [math.log(5000.0), 0.98, np.inf, 1.0]
+
+    def refine(x0, weights_round: int):
+        del weights_round
+        result = optimize.least_squares(lambda x: evaluate(x)[1], np.clip(x0, lower, upper), bounds=(lower, upper),
+                                        x_scale=[0.5, 0.2, 20.0, 0.1], diff_step=1e-4, xtol=1e-7, ftol=1e-9,
+                                        max_nfev=40)
+        return result.x
+
+    count = int(valid.sum()) * C
+    dof = max(count - (int(valid.any(axis=0).sum()) * C + 4 + C), 1)
+    plain = float(np.sum(evaluate(start, use_specular=False, use_sheen=False)[1] ** 2))
+    best = cost(start)
+    if best <= 0 or ((plain - best) / (4 + C)) / (best / dof) <= stats.f.ppf(1.0 - significance, 4 + C, dof):
+        # Nothing beyond Lambert (within the noise): a matte sample; no shape to refine.
+        rms = float(np.sqrt(plain / max(count, 1)))
+        return ShadingFit(specular=0.0, shininess=None, roughness=None, anisotropy=0.0, anisotropy_angle=None,
+                          sheen_colour=(0.0, 0.0, 0.0), sheen_roughness=None, pixels=pixels, observations=used,
+                          rms_lambert=rms_lambert, rms=rms), None
+    x = refine(np.array(start, float), 0)
+    # One round of Huber weights (observation by observation, channels together), then refine again.
+    _, weighted = evaluate(x)
+    r = np.abs(weighted.reshape(C, K, P)).max(axis=0)
+    kept = problem.weight > 0
+    sigma = 1.4826 * float(np.median(r[kept])) if kept.any() else 0.0
+    if sigma > 0:
+        problem.set_weight(np.where(kept, np.minimum(1.0, 1.345 * sigma / np.maximum(r, 1e-30)), 0.0))
+        x = refine(x, 1)
+
+    coefficients, weighted = evaluate(x)
+    rss = float(np.sum(weighted**2))
+    count = int((problem.weight > 0).sum()) * C
+    dof = max(count - (int(valid.any(axis=0).sum()) * C + 4 + C), 1)
+
+    def significant(rss_without: float, q: int) -> bool:
+        if rss <= 0:
+            return rss_without > 0
+        f_value = ((rss_without - rss) / q) / (rss / dof)
+        return bool(f_value > stats.f.ppf(1.0 - significance, q, dof))
+
+    specular = float(coefficients[0])
+    sheen = tuple(float(v) for v in coefficients[1:1 + C])
+    has_specular = specular > 0 and significant(float(np.sum(evaluate(x, use_specular=False)[1] ** 2)), 4)
+    has_sheen = max(sheen) > 0 and significant(float(np.sum(evaluate(x, use_sheen=False)[1] ** 2)), C + 1)
+    if has_specular != (specular > 0) or has_sheen != (max(sheen) > 0):
+        coefficients, weighted = evaluate(x, use_specular=has_specular, use_sheen=has_sheen)
+        specular = float(coefficients[0]) if has_specular else 0.0
+        sheen = tuple(float(v) for v in coefficients[int(has_specular):int(has_specular) + C]) if has_sheen \
+            else (0.0,) * C
+    strength = float(x[1]) if has_specular and x[1] >= anisotropy_floor else 0.0
+    shininess = float(math.exp(x[0])) if has_specular else None
+    colour = tuple(sheen) if C == 3 else (sheen[0],) * 3
+    rms = float(np.sqrt(np.sum(evaluate(x, use_specular=has_specular, use_sheen=has_sheen)[1] ** 2)
+                        / max(np.sum(problem.weight) * C, 1)))
+    fit = ShadingFit(
+        specular=specular,
+        shininess=shininess,
+        roughness=None if shininess is None else shininess_roughness(shininess),
+        anisotropy=strength,
+        anisotropy_angle=float(x[2] % 180.0) if strength > 0 else None,
+        sheen_colour=(float(colour[0]), float(colour[1]), float(colour[2])),
+        sheen_roughness=float(x[3]) if has_sheen else None,
+        pixels=pixels,
+        observations=used,
+        rms_lambert=rms_lambert,
+        rms=rms,
+    )
+    return fit, x
+
+
+def fit_shading(
+    photos: np.ndarray,
+    lights: np.ndarray,
+    normals: np.ndarray,
+    albedo: np.ndarray,
+    *,
+    mask: np.ndarray | None = None,
+    saturation: float | None = None,
+    max_pixels: int = 4000,
+    min_shading: float = 0.05,
+    significance: float = 1e-3,
+    anisotropy_floor: float = 0.15,
+) -> ShadingFit:
+    """Fit one sample's specular, anisotropy and sheen parameters from its photographs.
+
+    What the Lambertian model leaves, ``photo − ρ max(0, l·n)``, is fitted by
+    the lobes of the module's model, pooled over the pixels (one set of
+    parameters for the sample, not one per pixel).  The photometric-stereo
+    albedo absorbs whatever part of a lobe varies like ``max(0, l·n)`` over a
+    pixel's lights, so each pixel also gets an albedo correction δρ (per
+    channel), eliminated in closed form (variable projection, Golub & Pereyra
+    2003): the lobes are found from what no albedo can explain.  Given the
+    nonlinear parameters (power, anisotropy strength and angle, sheen
+    roughness) the weights s and c are a non-negative linear least squares;
+    those are searched on a coarse grid, then refined
+    (:func:`scipy.optimize.least_squares`), once more after Huber weights
+    from a robust (MAD) scale of the residuals.  A lobe is kept only where it
+    reduces the residual significantly (an F test at ``significance``);
+    otherwise its weight is 0 and its shape parameters None.
+
+    Parameters
+    ----------
+    photos : ndarray, shape (N, H, W) or (N, H, W, 3)
+        Linear photographs (camera encoding undone), each divided by its light's intensity.
+    lights : ndarray, shape (N, 3)
+        Unit vectors toward the lights (x right, y up, z toward the camera).
+    normals : ndarray, shape (H, W, 3)
+        Recovered unit normals (NaN where unsolved).
+    albedo : ndarray, shape (H, W) or (H, W, 3)
+        Recovered linear albedo, in the photographs' units.
+    mask : ndarray of bool, shape (H, W), optional
+        The pixels of the swatch.
+    saturation : float, optional
+        Observations at or above this value in any channel are left out (clipped by the camera).
+    max_pixels : int
+        The fit uses at most this many pixels, on a regular grid over the swatch.
+    min_shading : float
+        Observations with ``l·n`` at or below this are left out (attached shadow, grazing).
+        Observations darker than half the Lambertian prediction (cast shadows) are left out too.
+    significance : float
+        Level of the F test that keeps a lobe.
+    anisotropy_floor : float
+        Strengths below this are reported as 0 (isotropic): the highlight's roughness along the direction
+        then differs from across it by under (floor)² of the way to 1 (2 % at 0.15).
+
+    Returns
+    -------
+    ShadingFit
+
+    Notes
+    -----
+    The lobes are evaluated at the normals given.  With the true normals the fit recovers the rendered
+    parameters to well under 10 %; normals solved by photometric stereo from the same photographs carry
+    the lobes' own bias (a highlight or a sheen the solver does not discount tilts them), and the
+    weights, powers and sheen colour fitted on them are then estimates (the direction of anisotropy
+    stays within a few degrees).  Solving normals and lobes jointly would remove that bias; it is not
+    done here.
+
+    Raises
+    ------
+    ValueError
+        Shapes that disagree, fewer than 4 photographs, or too few usable observations; the message
+        states the shapes given and what to pass.
+
+    References
+    ----------
+    See the module's references (Ashikhmin & Shirley 2000, Estevez & Kulla 2017, Walter et al. 2007,
+    Golub & Pereyra 2003).
+
+    Examples
+    --------
+    >>> from selvedge.synth import default_lights, make_surface, render
+    >>> surface = make_surface("satin", shape=(96, 96))
+    >>> lights = default_lights()
+    >>> photos = render(surface, lights, specular=0.3, shininess=60.0)
+    >>> fit = fit_shading(photos, lights, surface.normal, surface.albedo)
+    >>> round(fit.specular, 2), round(fit.shininess)
+    (0.3, 60)
+    """
+    images = np.asarray(photos)
+    if images.ndim == 3:
+        images = images[..., None]
+    if images.ndim != 4 or images.shape[3] not in (1, 3):
+        raise ValueError(f"photos must have shape (N, H, W) or (N, H, W, 3), got {np.asarray(photos).shape}; "
+                         "stack one linear image per light")
+    count, rows, cols, channels = images.shape
+    L = np.asarray(lights)
+    if L.shape != (count, 3):
+        raise ValueError(f"lights must have shape (N, 3) = ({count}, 3) for {count} photographs, got {L.shape}; "
+                         "give one unit direction per photograph")
+    if count < 4:
+        raise ValueError(f"the shading fit needs at least 4 photographs under different lights, got {count}; "
+                         "add lights (8 around the swatch is typical)")
+    n = np.asarray(normals)
+    if n.shape != (rows, cols, 3):
+        raise ValueError(f"normals must have shape (H, W, 3) = ({rows}, {cols}, 3) like the photos, got {n.shape}")
+    rho = np.asarray(albedo)
+    if rho.shape not in ((rows, cols), (rows, cols, channels), (rows, cols, 3)):
+        raise ValueError(f"albedo must have shape (H, W) or (H, W, {channels}) = ({rows}, {cols}[, {channels}]), "
+                         f"got {rho.shape}")
+    if rho.ndim == 3 and rho.shape[-1] != channels:  # colour albedo, grey photographs: their mean
+        rho = rho.mean(axis=2)
+    region = np.ones((rows, cols), bool) if mask is None else np.asarray(mask, bool)
+    if region.shape != (rows, cols):
+        raise ValueError(f"mask must have shape (H, W) = ({rows}, {cols}), got {region.shape}")
+    index = np.flatnonzero(region.ravel() & np.isfinite(n.reshape(-1, 3)).all(axis=1))
+    if index.size > max_pixels:
+        index = index[np.linspace(0, index.size - 1, int(max_pixels)).round().astype(np.int64)]
+    flat = images.reshape(count, rows * cols, channels)[:, index]
+    albedo_flat = rho.reshape(rows * cols, -1)[index]
+    return fit_shading_pixels(flat, L, n.reshape(-1, 3)[index], albedo_flat, saturation=saturation,
+                              min_shading=min_shading, significance=significance, anisotropy_floor=anisotropy_floor)
+
+
+def fit_capture(spec, maps_dir, *, srgb: bool, max_pixels: int = 4000) -> ShadingFit:
+    """:func:`fit_shading` for a capture folder and the maps :func:`~selvedge.capture.pipeline.run_capture` made.
+
+    The photographs are decoded and linearised as the capture did (its colour space, the dark frame
+    subtracted, each observation divided by its light's intensity, flat field and near-light falloff,
+    near lights giving each pixel its own directions); the normals are ``normal.png``'s and the albedo
+    ``albedo.png``'s, its display scale undone.  Only the pixels of the fit's grid are linearised.
+
+    Parameters
+    ----------
+    spec : CaptureSpec
+        :func:`~selvedge.capture.formats.read_capture_folder`'s description of the capture.
+    maps_dir : Path
+        The capture's maps (``normal.png``, ``albedo.png``, ``capture.json``).
+    srgb : bool
+        Whether the photographs are sRGB-encoded (the capture record's ``input.color_space``).
+    max_pixels : int
+        Pixels the fit uses, on a regular grid over the swatch.
+    """
+    import json
+    from pathlib import Path
+
+    from selvedge.capture.lights import validate_lights
+    from selvedge.capture.pipeline import DEFAULT_SATURATION, _illumination, _linear, _load_mask
+    from selvedge.maps import encoding
+    from selvedge.maps.io import full_scale, read_image
+
+    maps_dir = Path(maps_dir)
+    record = json.loads((maps_dir / "capture.json").read_text())
+    normal16 = read_image(maps_dir / "normal.png", max_pixels=None)
+    albedo8 = read_image(maps_dir / "albedo.png", keep_alpha=True, max_pixels=None)
+    normals = encoding.decode_normals(normal16)
+    rows, cols = normals.shape[:2]
+    albedo = encoding.srgb_to_linear(albedo8[..., :3] / 255.0) / float(record["maps"]["albedo.png"]["scale"])
+    mask = _load_mask(spec, rows, cols)
+    if mask is None and albedo8.shape[2] == 4:
+        mask = albedo8[..., 3] > 0
+    region = np.ones((rows, cols), bool) if mask is None else mask
+    index = np.flatnonzero(region.ravel() & np.isfinite(normals.reshape(-1, 3)).all(axis=1))
+    if index.size > max_pixels:
+        index = index[np.linspace(0, index.size - 1, int(max_pixels)).round().astype(np.int64)]
+    lights = validate_lights(spec.directions, names=spec.names)
+    illumination = _illumination(spec, lights, rows, cols)
+    raw = []
+    for path in spec.images:
+        image = read_image(path, max_pixels=None)
+        raw.append((image if image.ndim == 3 else image[..., None]).reshape(rows * cols, -1)[index])
+    stack = np.stack(raw)  # (K, P, C), the images' sample type
+    planes = np.moveaxis(stack, 2, 0)
+    lut = encoding.decode_lut(stack.dtype, srgb=srgb)
+    top = full_scale(stack.dtype)
+    values = _linear(planes, lut, top, srgb).astype(np.float64)
+    if spec.dark is not None:
+        dark = read_image(spec.dark, max_pixels=None)
+        dark = (dark if dark.ndim == 3 else dark[..., None]).reshape(rows * cols, -1)[index]
+        values = np.maximum(values - _linear(np.moveaxis(dark, 1, 0), lut, top, srgb)[:, None], 0.0)
+    saturation = spec.saturation if spec.saturation is not None else DEFAULT_SATURATION
+    if stack.dtype.kind != "f":
+        values[:, np.any(planes >= saturation * top, axis=0)] = np.nan  # clipped: left out
+    directions, divisor = illumination.tile(0, rows, index)
+    if divisor is not None:
+        values /= divisor if values.shape[0] == divisor.shape[0] else divisor.mean(axis=0, keepdims=True)
+    observations = np.moveaxis(values, 0, 2)
+    channels = observations.shape[2]
+    rho = albedo.reshape(rows * cols, 3)[index]
+    if channels == 1:
+        rho = rho.mean(axis=1, keepdims=True)
+    return fit_shading_pixels(observations, directions, normals.reshape(-1, 3)[index], rho)
