@@ -6,6 +6,7 @@ import base64
 
 import cv2
 import numpy as np
+import pytest
 
 from .conftest import luminance
 
@@ -84,3 +85,11 @@ def test_photo_check_matches_the_photographs(viewer, site):
     assert np.abs(render1 - render0).mean() > 3
     assert _correlation(render1, photo1) > _correlation(render0, photo1) + 0.2
     assert float(numbers.get_attribute("data-mean")) < 15
+
+    # Choosing the photograph moved the viewer's light to its light (the capture frame is the default
+    # view's world frame).
+    x, y, z = lights[opposite]["direction"]
+    state = viewer.state()
+    assert state["light"] == "dir"
+    assert state["slant"] == pytest.approx(np.degrees(np.arctan2(np.hypot(x, y), z)), abs=0.01)
+    assert state["tilt"] == pytest.approx(np.degrees(np.arctan2(y, x)) % 360, abs=0.01)

@@ -4,6 +4,8 @@
 import '../styles/sample.css';
 import '../styles/sample-extras.css';
 
+import { Vector3 } from 'three';
+
 import type { Vocabulary } from '../api/client.js';
 import { vocabularyCache } from '../api/VocabularyCache.js';
 import { mountTokenControl } from '../editing/tokenControl.js';
@@ -19,9 +21,10 @@ import { MetadataPanel } from '../sample/metadataPanel.js';
 import { namedColours } from '../sample/namedColours.js';
 import { photoCheck } from '../sample/photoCheck.js';
 import { similarStrips } from '../sample/similarStrips.js';
-import type { FullSample } from '../sample/types.js';
+import type { CaptureLight, FullSample } from '../sample/types.js';
 
 import { GestureHints } from '../viewer/controls/GestureHints.js';
+import { tiltSlantFromDirection } from '../viewer/controls/lightDirection.js';
 import { MapLoadError } from '../viewer/loading/textures.js';
 import { fetchMapLevel, loadSampleMaps } from '../viewer/loading/progressive.js';
 import { planMaps, type SampleRecord } from '../viewer/loading/sampleMaps.js';
@@ -156,6 +159,8 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 	// The sections go in now (before the viewer takes the main thread), labelled by the vocabulary when it
 	// is at hand, else relabelled when it arrives.
 	const at = vocabularyCache.peek();
+	// Choosing a photograph in the photo check moves the viewer's light to that photograph's (once there is a viewer).
+	let photoLight: ( light: CaptureLight ) => void = () => undefined;
 	const extras = mountExtras( app, sample as FullSample, new FieldLabels( at ), ( updated ) => {
 
 		document.title = `${ updated.name } · Selvedge`;
@@ -163,7 +168,7 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 		facts.replaceChildren( ...sampleFacts( updated ) );
 		void downloads.show( updated );
 
-	}, reads );
+	}, reads, ( light ) => photoLight( light ) );
 	// Tests (and anything else waiting for the labelled sections) read this.
 	const labelled = (): void => { document.body.dataset.sampleLabels = 'ready'; };
 	if ( at ) labelled();
@@ -191,6 +196,15 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 		return;
 
 	}
+
+	photoLight = ( light ) => {
+
+		// The capture frame is the world frame of the default view (the flat swatch head-on).
+		const [ x, y, z ] = light.direction;
+		const { tilt, slant } = tiltSlantFromDirection( new Vector3( x, y, z ), viewer.getState().tilt );
+		viewer.setState( { light: 'dir', tilt, slant } );
+
+	};
 
 	window.selvedgeViewer = {
 		stats: () => viewer.stats(),
@@ -275,6 +289,7 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
  */
 function mountExtras(
 	app: HTMLElement, initial: FullSample, labels: FieldLabels, onUpdated: ( sample: FullSample ) => void, reads: AbortController,
+	onPhotoChosen: ( light: CaptureLight ) => void,
 ): { setLabels: ( labels: FieldLabels ) => void } {
 
 	let sample = initial;
@@ -289,7 +304,7 @@ function mountExtras(
 	highlights.replaceChildren( colours, curator.element, colourways.element );
 
 	const metadata = new MetadataPanel( sample, labels );
-	const check = photoCheck( sample );
+	const check = photoCheck( sample, { onPhotoChosen } );
 	const editing = new EditingSection( sample, labels, ( updated ) => {
 
 		sample = updated;

@@ -87,8 +87,12 @@ function lightLabel( light: CaptureLight, index: number ): string {
  * The photo check section, or null when the sample has no photographs with known lights. Renders when
  * it first scrolls into view (the 3D viewer gets the machine first). `[data-photo-check]` on the section:
  * "idle" | "loading" | "ready" | "error"; the numbers are in `.photo-check-numbers` (data-mean, data-rms, data-gain).
+ * `onPhotoChosen` is called with the light of each photograph the person chooses (the page moves the
+ * viewer's light there, so the view and the photograph can be compared under one light).
  */
-export function photoCheck( sample: FullSample ): { element: HTMLElement; dispose: () => void } | null {
+export function photoCheck(
+	sample: FullSample, options: { onPhotoChosen?: ( light: CaptureLight ) => void } = {},
+): { element: HTMLElement; dispose: () => void } | null {
 
 	const lights = sample.capture?.lights ?? [];
 	const photos = lights.map( ( light, k ) => ( { light, file: sample.files[ `photo/web/${ String( k ).padStart( 2, '0' ) }` ] } ) )
@@ -289,7 +293,13 @@ export function photoCheck( sample: FullSample ): { element: HTMLElement; dispos
 
 	};
 
-	select.addEventListener( 'change', () => void show( Number( select.value ) ) );
+	select.addEventListener( 'change', () => {
+
+		const index = Number( select.value );
+		options.onPhotoChosen?.( photos[ index ].light );
+		void show( index );
+
+	} );
 
 	let observer: IntersectionObserver | null = new IntersectionObserver( ( entries ) => {
 
