@@ -77,7 +77,7 @@ def test_photo_check_matches_the_photographs(viewer, site):
 
     # The opposite light: the render changes, and follows its own photograph.
     opposite = max(range(len(lights)), key=lambda k: -np.dot(lights[k]["direction"][:2], lights[0]["direction"][:2]))
-    section.locator("select").select_option(str(opposite))
+    section.locator('select[name="photo"]').select_option(str(opposite))
     page.wait_for_function("(k) => document.querySelector('.photo-check').dataset.photoCheck === 'ready'"
                            " && document.querySelector('.photo-check-numbers').dataset.photo === String(k)", arg=opposite)
     photo1 = luminance(_canvas(page, ".photo-check-photo"))
@@ -93,3 +93,19 @@ def test_photo_check_matches_the_photographs(viewer, site):
     assert state["light"] == "dir"
     assert state["slant"] == pytest.approx(np.degrees(np.arctan2(np.hypot(x, y), z)), abs=0.01)
     assert state["tilt"] == pytest.approx(np.degrees(np.arctan2(y, x)) % 360, abs=0.01)
+
+    # Enlarged: one image at a time, at least 400 px on its shorter side, zoomable, the section's own pixels.
+    section.locator(".photo-check-enlarge").click()
+    dialog = page.locator("dialog.photo-check-zoom")
+    assert dialog.evaluate("(d) => d.open")
+    enlarged = dialog.locator("canvas")
+    box = enlarged.bounding_box()
+    assert enlarged.get_attribute("data-showing") == "photo"
+    assert min(box["width"], box["height"]) >= 400, box
+    dialog.get_by_label("Difference").check()
+    assert enlarged.get_attribute("data-showing") == "diff"
+    assert np.array_equal(_canvas(page, "dialog.photo-check-zoom canvas"), _canvas(page, ".photo-check-diff"))
+    dialog.get_by_label("Zoom").select_option("2")
+    assert enlarged.bounding_box()["width"] == pytest.approx(2 * box["width"], abs=1)
+    dialog.get_by_role("button", name="Close").click()
+    assert not dialog.evaluate("(d) => d.open")

@@ -12,6 +12,7 @@ import {
 
 import { fetchBitmap } from '../viewer/loading/textures.js';
 import { el, formatNumber } from './dom.js';
+import { PhotoCheckZoom } from './PhotoCheckZoom.js';
 import type { CaptureLight, FullSample } from './metadataPanel.js';
 
 const vertexShader = /* glsl */`
@@ -114,6 +115,13 @@ export function photoCheck(
 			el( 'figure', {}, renderCanvas, el( 'figcaption', {}, 'Re-render' ) ),
 			el( 'figure', {}, diffCanvas, el( 'figcaption', {}, `|difference| (yellow ≥ ${ RAMP_FULL * 100 }% of the mean)` ) ) ),
 		numbers );
+	const zoom = new PhotoCheckZoom( [
+		{ label: 'Photograph', key: 'photo', canvas: photoCanvas },
+		{ label: 'Re-render', key: 'render', canvas: renderCanvas },
+		{ label: 'Difference', key: 'diff', canvas: diffCanvas },
+	] );
+	zoom.button.hidden = true;
+	section.append( zoom.button, zoom.dialog );
 
 	// Shown once there is a result: never a blank canvas.
 	const images = section.querySelector<HTMLElement>( '.photo-check-images' )!;
@@ -274,6 +282,8 @@ export function photoCheck(
 			numbers.textContent = `Mean difference ${ formatNumber( meanPercent, 1 ) }%, RMS ${ formatNumber( rmsPercent, 1 ) }% of the photo's mean`
 				+ ` (diffuse × ${ formatNumber( gain, 3 ) } for the exposure, highlight × ${ formatNumber( level, 3 ) }; ${ width } × ${ height } px).`;
 			images.hidden = false;
+			zoom.button.hidden = false;
+			zoom.refresh();
 			section.dataset.photoCheck = 'ready';
 
 		} catch ( error ) {
