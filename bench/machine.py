@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import os
 import platform
+import socket
 import subprocess
 from pathlib import Path
 
@@ -88,3 +89,48 @@ def run_json_probe(code: str) -> dict | None:
         return json.loads(done.stdout)
     except (OSError, subprocess.CalledProcessError, ValueError):
         return None
+
+
+def package_versions(names) -> dict[str, str]:
+    """The installed version of each distribution in ``names`` that is installed."""
+    from importlib import metadata
+
+    versions = {}
+    for name in names:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            continue
+    return versions
+
+
+_JITTER_PROBE = r"""
+import json, time
+lags = []
+for _ in range(200):
+    due = time.perf_counter() + 0.01
+    time.sleep(0.01)
+    lags.append((time.perf_counter() - due) * 1e3)
+lags.sort()
+print(json.dumps({"p50_ms": lags[100], "p95_ms": lags[190], "p99_ms": lags[198], "max_ms": lags[-1]}))
+"""
+
+
+def wakeup_jitter() -> dict | None:
+    """How late a 10 ms sleep wakes up, in a fresh interpreter on the idle machine (VMs can be very late)."""
+    return run_json_probe(_JITTER_PROBE)
+
+
+def own_cpu_seconds() -> float:
+    """User + system CPU seconds of this process."""
+    import resource
+
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
+def free_port() -> int:
+    """A TCP port free on loopback now (another process may take it before it is bound again)."""
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]

@@ -34,13 +34,11 @@ import asyncio
 import json
 import os
 import signal
-import socket
 import sqlite3
 import subprocess
 import sys
 import time
 from datetime import datetime, timezone
-from importlib import metadata
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -50,7 +48,16 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(1, str(HERE.parent))
 
 import ingest_bench  # noqa: E402
-from machine import busy_seconds, host_info, run_json_probe, source_hash, write_results  # noqa: E402
+from machine import (  # noqa: E402
+    busy_seconds,
+    free_port,
+    host_info,
+    own_cpu_seconds,
+    package_versions,
+    source_hash,
+    wakeup_jitter,
+    write_results,
+)
 import loadgen  # noqa: E402
 import queries  # noqa: E402
 import seed  # noqa: E402
@@ -73,32 +80,12 @@ def log(message: str) -> None:
 def machine_info() -> dict:
     info = host_info()
     info["sqlite"] = sqlite3.sqlite_version
-    versions = {}
-    for name in ("numpy", "sqlalchemy", "alembic", "fastapi", "starlette", "uvicorn", "pydantic", "anyio", "h11",
-                 "httptools", "uvloop", "orjson", "httpx", "opencv-python-headless", "opencv-python", "scipy"):
-        try:
-            versions[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            continue
-    info["versions"] = versions
+    info["versions"] = package_versions(("numpy", "sqlalchemy", "alembic", "fastapi", "starlette", "uvicorn",
+                                         "pydantic", "anyio", "h11", "httptools", "uvloop", "orjson", "httpx",
+                                         "opencv-python-headless", "opencv-python", "scipy"))
     return info
 
 
-_JITTER_PROBE = r"""
-import json, time
-lags = []
-for _ in range(200):
-    due = time.perf_counter() + 0.01
-    time.sleep(0.01)
-    lags.append((time.perf_counter() - due) * 1e3)
-lags.sort()
-print(json.dumps({"p50_ms": lags[100], "p95_ms": lags[190], "p99_ms": lags[198], "max_ms": lags[-1]}))
-"""
-
-
-def wakeup_jitter() -> dict | None:
-    """How late a 10 ms sleep wakes up, in a fresh interpreter on the idle machine (VMs can be very late)."""
-    return run_json_probe(_JITTER_PROBE)
 
 
 class CpuWindow:
@@ -109,13 +96,13 @@ class CpuWindow:
         self.wall = time.perf_counter()
         self.busy = busy_seconds()
         self.server = loadgen.process_cpu_seconds(server_pid)
-        self.own = _own_cpu()
+        self.own = own_cpu_seconds()
 
     def stop(self) -> dict:
         wall = time.perf_counter() - self.wall
         busy = busy_seconds() - self.busy
         server = loadgen.process_cpu_seconds(self.pid) - self.server
-        own = _own_cpu() - self.own
+        own = own_cpu_seconds() - self.own
         cores = os.cpu_count() or 1
         return {"wall_s": wall, "server_cpu_s": server, "generator_cpu_s": own,
                 "other_cpu_s": max(0.0, busy - server - own), "server_cores": server / wall,
@@ -123,20 +110,9 @@ class CpuWindow:
                 "machine_cores": cores}
 
 
-def _own_cpu() -> float:
-    import resource
-
-    usage = resource.getrusage(resource.RUSAGE_SELF)
-    return usage.ru_utime + usage.ru_stime
-
-
 # --------------------------------------------------------------------------- server
 
 
-def free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
 
 
 def serve_command(catalogue: Path, port: int, how: str = "cli", workers: int = 1) -> list[str]:

@@ -40,16 +40,13 @@ import http.client
 import importlib.util
 import json
 import os
-import resource
 import shutil
 import signal
-import socket
 import sqlite3
 import subprocess
 import sys
 import time
 from datetime import datetime, timezone
-from importlib import metadata
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -62,7 +59,15 @@ import hotspots  # noqa: E402
 import pool as request_pool  # noqa: E402
 import stats  # noqa: E402
 import vegeta  # noqa: E402
-from machine import host_info, run_json_probe, source_hash, write_results  # noqa: E402
+from machine import (  # noqa: E402
+    free_port,
+    host_info,
+    own_cpu_seconds,
+    package_versions,
+    source_hash,
+    wakeup_jitter,
+    write_results,
+)
 
 VENV_BIN = Path(sys.executable).parent
 SELVEDGE = VENV_BIN / "selvedge"
@@ -93,30 +98,14 @@ def load_seed():
 # --------------------------------------------------------------------------- machine and CPU
 
 
-_JITTER_PROBE = r"""
-import json, time
-lags = []
-for _ in range(200):
-    due = time.perf_counter() + 0.01
-    time.sleep(0.01)
-    lags.append((time.perf_counter() - due) * 1e3)
-lags.sort()
-print(json.dumps({"p50_ms": lags[100], "p95_ms": lags[190], "p99_ms": lags[198], "max_ms": lags[-1]}))
-"""
 
 
 def machine_info() -> dict:
     info = host_info()
     info["sqlite"] = sqlite3.sqlite_version
-    versions = {}
-    for name in ("fastapi", "starlette", "uvicorn", "uvloop", "httptools", "h11", "pydantic", "pydantic-core",
-                 "sqlalchemy", "numpy", "anyio", "py-spy"):
-        try:
-            versions[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            continue
-    info["versions"] = versions
-    info["wakeup_jitter"] = run_json_probe(_JITTER_PROBE)
+    info["versions"] = package_versions(("fastapi", "starlette", "uvicorn", "uvloop", "httptools", "h11", "pydantic",
+                                         "pydantic-core", "sqlalchemy", "numpy", "anyio", "py-spy"))
+    info["wakeup_jitter"] = wakeup_jitter()
     return info
 
 
@@ -158,11 +147,6 @@ def process_cpu(pid: int) -> float:
     return total
 
 
-def _own_cpu() -> float:
-    usage = resource.getrusage(resource.RUSAGE_SELF)
-    return usage.ru_utime + usage.ru_stime
-
-
 class CpuWindow:
     """CPU of the server, of the generator (vegeta, from its rusage), of this harness and of everything else."""
 
@@ -171,13 +155,13 @@ class CpuWindow:
         self.wall = time.perf_counter()
         self.busy, self.steal = _cpu_stat()
         self.server = process_cpu(server_pid)
-        self.own = _own_cpu()
+        self.own = own_cpu_seconds()
 
     def stop(self, generator_cpu_s: float) -> dict:
         wall = time.perf_counter() - self.wall
         busy, steal = _cpu_stat()
         server = process_cpu(self.pid) - self.server
-        own = _own_cpu() - self.own
+        own = own_cpu_seconds() - self.own
         busy -= self.busy
         other = max(0.0, busy - server - own - generator_cpu_s)
         return {"wall_s": round(wall, 3), "server_cores": server / wall, "generator_cores": generator_cpu_s / wall,
@@ -193,10 +177,10 @@ def wait_quiet(max_s: float, *, threshold_cores: float = 0.25, quiet_s: int = 3,
     streak, last = 0, float("nan")
     while True:
         busy0, _ = _cpu_stat()
-        own0 = _own_cpu() + (process_cpu(exclude_pid) if exclude_pid else 0.0)
+        own0 = own_cpu_seconds() + (process_cpu(exclude_pid) if exclude_pid else 0.0)
         time.sleep(1.0)
         busy1, _ = _cpu_stat()
-        own1 = _own_cpu() + (process_cpu(exclude_pid) if exclude_pid else 0.0)
+        own1 = own_cpu_seconds() + (process_cpu(exclude_pid) if exclude_pid else 0.0)
         last = max(0.0, (busy1 - busy0) - (own1 - own0))
         streak = streak + 1 if last < threshold_cores else 0
         waited = time.perf_counter() - started
@@ -205,12 +189,6 @@ def wait_quiet(max_s: float, *, threshold_cores: float = 0.25, quiet_s: int = 3,
 
 
 # --------------------------------------------------------------------------- server
-
-
-def free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
 
 
 class Server:

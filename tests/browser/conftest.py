@@ -27,6 +27,7 @@ from playwright.sync_api import sync_playwright
 
 from selvedge.capture.lights import direction_from_tilt_slant
 from selvedge.catalogue import tokens
+from selvedge.catalogue.fields import FIELDS, FieldRegistry
 from selvedge.catalogue.ingest import ingest_capture
 from selvedge.catalogue.store import open_catalogue
 from selvedge.server.settings import BUILT_FRONT_END
@@ -128,6 +129,16 @@ def _build_catalogue(base: Path) -> tuple[Path, dict[str, str]]:
     return root, ids
 
 
+def write_token(root: Path, name: str, *, fields: FieldRegistry = FIELDS) -> str:
+    """A new write token for the catalogue at ``root`` (opened with ``fields``, its registry)."""
+    catalogue = open_catalogue(root, fields=fields)
+    try:
+        with catalogue.session() as session:
+            return tokens.create_token(session, name=name)
+    finally:
+        catalogue.close()
+
+
 def _require_browser_setup() -> None:
     if not (BUILT_FRONT_END / "index.html").is_file():
         pytest.skip(f"the front end is not built ({BUILT_FRONT_END}/index.html missing): run `make install`")
@@ -141,12 +152,7 @@ def site(tmp_path_factory) -> Iterator[Site]:
     _require_browser_setup()
     base = tmp_path_factory.mktemp("browser")
     root, ids = _build_catalogue(base)
-    catalogue = open_catalogue(root)
-    try:
-        with catalogue.session() as session:
-            token = tokens.create_token(session, name="browser tests")
-    finally:
-        catalogue.close()
+    token = write_token(root, "browser tests")
     log = base / "server.log"
     process, url = start_server(root, log)
     client = httpx.Client(base_url=url, timeout=30.0)

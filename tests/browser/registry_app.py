@@ -9,15 +9,12 @@ with ``Settings()`` read from the ``SELVEDGE_*`` environment (the catalogue fold
 from __future__ import annotations
 
 import os
-import socket
 import subprocess
 import sys
-import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import httpx
 
 from selvedge.catalogue.fields import FIELDS, Field
 from selvedge.catalogue.ingest import ingest_capture
@@ -59,44 +56,18 @@ def build_catalogue(base: Path, samples: Sequence[tuple[str, str, Sequence[str],
     return root, ids
 
 
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
-
-
 def start(root: Path, log: Path, timeout: float = 60.0) -> tuple[subprocess.Popen, str]:
-    """uvicorn serving ``create_app()`` over ``root`` on a free loopback port, answering; returns it and its URL."""
-    for attempt in range(3):  # a free port can be taken between the probe and the bind
-        port = _free_port()
-        env = {**os.environ, "SELVEDGE_CATALOGUE": str(root), "PYTHONPATH": os.pathsep.join(
-            filter(None, [str(REPO), os.environ.get("PYTHONPATH", "")]))}
+    """uvicorn serving ``create_app()`` over ``root`` on a free loopback port, answering; returns it and its URL.
+    Stop it with ``tests.server.conftest.stop_server``."""
+    from tests.server.conftest import launch  # here: the app's own import (in uvicorn) needs none of it
+
+    env = {**os.environ, "SELVEDGE_CATALOGUE": str(root), "PYTHONPATH": os.pathsep.join(
+        filter(None, [str(REPO), os.environ.get("PYTHONPATH", "")]))}
+
+    def spawn(port: int) -> subprocess.Popen:
         command = [sys.executable, "-m", "uvicorn", "--factory", "tests.browser.registry_app:create_app",
                    "--host", "127.0.0.1", "--port", str(port), "--log-level", "warning"]
         with open(log, "wb") as handle:
-            process = subprocess.Popen(command, cwd=REPO, env=env, stdout=handle, stderr=subprocess.STDOUT)
-        url = f"http://127.0.0.1:{port}"
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline and process.poll() is None:
-            try:
-                if httpx.get(f"{url}/api/health", timeout=1.0).status_code == 200:
-                    return process, url
-            except httpx.TransportError:
-                pass
-            time.sleep(0.05)
-        process.kill()
-        process.wait()
-        if attempt == 2:
-            raise RuntimeError(f"uvicorn did not start:\n{log.read_text(errors='replace')}")
-    raise AssertionError("unreachable")
+            return subprocess.Popen(command, cwd=REPO, env=env, stdout=handle, stderr=subprocess.STDOUT)
 
-
-def stop(process: subprocess.Popen, log: Path) -> None:
-    process.terminate()
-    try:
-        process.wait(timeout=10)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        process.wait()
-    text = log.read_text(errors="replace")
-    assert "Traceback" not in text, text  # no request ended in an unexpected error
+    return launch(spawn, log, timeout=timeout)

@@ -17,13 +17,11 @@ from urllib.parse import parse_qs, urlsplit
 import httpx
 import pytest
 
-from selvedge.catalogue import tokens
 from selvedge.catalogue.fields import FIELDS
-from selvedge.catalogue.store import open_catalogue
 
 from ..server.conftest import start_server, stop_server
 from . import registry_app
-from .conftest import _require_browser_setup
+from .conftest import _require_browser_setup, write_token
 
 WIDE = {"width": 1024, "height": 900}
 
@@ -66,12 +64,7 @@ def curator(tmp_path_factory):
     _require_browser_setup()
     base = tmp_path_factory.mktemp("curator")
     root, ids = registry_app.build_catalogue(base, SAMPLES, fields=FIELDS)
-    catalogue = open_catalogue(root)
-    try:
-        with catalogue.session() as session:
-            token = tokens.create_token(session, name="curator facts")
-    finally:
-        catalogue.close()
+    token = write_token(root, "curator facts")
     log = base / "server.log"
     process, url = start_server(root, log)
     client = httpx.Client(base_url=url, timeout=30.0)

@@ -14,12 +14,11 @@ from urllib.parse import parse_qsl, urlsplit
 import httpx
 import pytest
 
-from selvedge.catalogue import tokens
-from selvedge.catalogue.store import open_catalogue
 from selvedge.server.settings import BUILT_FRONT_END
 
 from . import registry_app
-from .conftest import _require_browser_setup
+from ..server.conftest import stop_server
+from .conftest import _require_browser_setup, write_token
 
 WIDE = {"width": 1024, "height": 768}
 
@@ -37,12 +36,7 @@ def season_site(tmp_path_factory):
     _require_browser_setup()
     base = tmp_path_factory.mktemp("registry")
     root, ids = registry_app.build_catalogue(base, SAMPLES)
-    catalogue = open_catalogue(root, fields=registry_app.REGISTRY)
-    try:
-        with catalogue.session() as session:
-            token = tokens.create_token(session, name="registry facet")
-    finally:
-        catalogue.close()
+    token = write_token(root, "registry facet", fields=registry_app.REGISTRY)
     log = base / "server.log"
     process, url = registry_app.start(root, log)
     client = httpx.Client(base_url=url, timeout=30.0)
@@ -66,7 +60,7 @@ def season_site(tmp_path_factory):
         yield url, client, ids
     finally:
         client.close()
-        registry_app.stop(process, log)
+        stop_server(process, log)
 
 
 def _season_counts_of(client: httpx.Client) -> dict[str, int]:

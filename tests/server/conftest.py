@@ -7,6 +7,7 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -121,15 +122,14 @@ def _wait_ready(process: subprocess.Popen, url: str, log: Path, timeout: float =
     raise RuntimeError(f"server did not answer within {timeout} s:\n{log.read_text(errors='replace')}")
 
 
-def start_server(root: Path, log: Path, extra_env: dict[str, str] | None = None,
-                 workers: int = 1) -> tuple[subprocess.Popen, str]:
-    """A server process on a free loopback port, answering; returns it and its base URL."""
+def launch(spawn: Callable[[int], subprocess.Popen], log: Path, *, timeout: float = 90.0) -> tuple[subprocess.Popen, str]:
+    """``spawn(port)`` on a free loopback port until one answers /api/health; returns it and its base URL."""
     for attempt in range(3):  # a free port can be taken between the probe and the bind
         port = _free_port()
-        process = _start(root, port, log, extra_env, workers)
+        process = spawn(port)
         url = f"http://127.0.0.1:{port}"
         try:
-            _wait_ready(process, url, log)
+            _wait_ready(process, url, log, timeout)
             return process, url
         except RuntimeError:
             process.kill()
@@ -137,6 +137,12 @@ def start_server(root: Path, log: Path, extra_env: dict[str, str] | None = None,
             if attempt == 2:
                 raise
     raise AssertionError("unreachable")
+
+
+def start_server(root: Path, log: Path, extra_env: dict[str, str] | None = None,
+                 workers: int = 1) -> tuple[subprocess.Popen, str]:
+    """``selvedge serve`` on a free loopback port, answering; returns it and its base URL."""
+    return launch(lambda port: _start(root, port, log, extra_env, workers), log)
 
 
 def stop_server(process: subprocess.Popen, log: Path) -> None:

@@ -304,9 +304,9 @@ def update_index(session: Session, index: CatalogueIndex, key: tuple, changed: s
     """The index after writes that changed the samples ``changed`` (added, edited or deleted): those are
     read again, the other entries reused; ``index`` itself is left as it was for readers holding it."""
     registry = index.fields
-    read = {e.id: (e, document) for e, document in read_entries(session, registry, sorted(changed))}
     if index.text is None:
         return build_index(session, key, registry=registry)
+    read = {e.id: (e, document) for e, document in read_entries(session, registry, sorted(changed))}
     text = index.text.updated(((i, document) for i, (_, document) in read.items()), removed=changed - set(read))
     per_sample = dict(index.per_sample)  # one C-level copy: safe beside readers adding to it
     for sample_id in changed:

@@ -306,7 +306,7 @@ def render(
                 cast[k] = blocked
         image = images[k]
         np.multiply(albedo, shade[..., None], out=image)
-        if specular > 0:
+        if specular > 0 or sheen is not None:  # both lobes look along the half vector (camera on +z)
             if near is None:
                 half = L[k] + np.array([0.0, 0.0, 1.0])
                 half = (half / np.linalg.norm(half)).astype(np.float32)
@@ -315,6 +315,9 @@ def render(
                 half = directions + np.array([0.0, 0.0, 1.0], dtype=np.float32)
                 half /= np.linalg.norm(half, axis=1, keepdims=True)
                 ndoth = np.einsum("nc,nc->n", flat, half).reshape(rows, cols)
+            # The highlight clamps ndoth in place; the sheen reads it as it is.
+            sheen_ndoth = ndoth.copy() if sheen is not None and specular > 0 else ndoth
+        if specular > 0:
             dark = (ndoth <= spec_floor) | (shade <= 0)  # no highlight facing away or in a cast shadow
             if anisotropy > 0:
                 half_field = half if near is None else half.reshape(rows, cols, 3)
@@ -329,14 +332,6 @@ def render(
             if spec_terms is not None:
                 spec_terms[k] = spec
         if sheen is not None:
-            if near is None:
-                half = L[k] + np.array([0.0, 0.0, 1.0])
-                half = (half / np.linalg.norm(half)).astype(np.float32)
-                sheen_ndoth = (flat @ half).reshape(rows, cols)
-            else:
-                half = directions + np.array([0.0, 0.0, 1.0], dtype=np.float32)
-                half /= np.linalg.norm(half, axis=1, keepdims=True)
-                sheen_ndoth = np.einsum("nc,nc->n", flat, half).reshape(rows, cols)
             # shade is 0 facing away and in cast shadows, so the sheen is too.
             term = charlie_sheen(sheen_ndoth, shade, normals[..., 2], roughness=sheen_roughness)
             image += term[..., None] * sheen
