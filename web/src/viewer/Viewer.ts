@@ -496,7 +496,7 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 			mesh.name = name;
 			// Flex moves the surface within a few centimetres of its rest pose.
 			mesh.frustumCulled = false;
-			entry = { model, mesh, flex: new Flex( model.surface, { mode: 'wave' } ) };
+			entry = { model, mesh, flex: new Flex( model.patches, { mode: 'wave' } ) };
 			this.models.set( name, entry );
 
 		}

@@ -14,8 +14,12 @@ const MODELS = {
 	flatSwatch: () => flatSwatch(),
 	drape: () => drape(),
 	sleeve: () => sleeve(),
-	mannequin: () => mannequin(),
+	// One grid of the mannequin's six: closed around, with a collapsed pole row (its base).
+	mannequin: () => mannequin().surfaces[ 0 ],
 };
+
+/** A straight tube of radius 50 mm: the sleeve with no bend, taper or sloped head. */
+const TUBE = { bendDegrees: 0, capRadiusMm: 50, elbowRadiusMm: 50, cuffRadiusMm: 50 };
 
 describe( 'PatchGeometry layout', () => {
 
@@ -138,7 +142,7 @@ describe( 'PatchGeometry tangent frame', () => {
 
 		// The TBN three.js builds: world = t · m.x + b · m.y + n · m.z, b = w · (n × t).
 		const tilt = new Vector3( - 0.6, 0, 0.8 ); // relief facing image-left in an OpenGL (+Y) normal map
-		for ( const make of [ () => flatSwatch(), () => sleeve( { radiusMm: 50, cuffRadiusMm: 50 } ) ] ) {
+		for ( const make of [ () => flatSwatch(), () => sleeve( TUBE ) ] ) {
 
 			const geometry = new PatchGeometry( make(), { segmentsU: 4, segmentsV: 4 } );
 			// The middle vertex: the swatch centre / the sleeve's front (+z).
@@ -189,7 +193,9 @@ describe( 'PatchGeometry arc-length uv (mm)', () => {
 
 	it( 'on curved surfaces the uv distance between neighbours matches the 3D distance within 3 %', () => {
 
-		for ( const [ name, make ] of Object.entries( { drape: MODELS.drape, sleeve: MODELS.sleeve } ) ) {
+		// The drape: in every direction. The bent sleeve: along rows in uv.x and along columns in uv.y (its
+		// outer columns are longer than the inner ones through the bend, so its uv leans there).
+		for ( const [ name, make, sheared ] of [ [ 'drape', MODELS.drape, false ], [ 'sleeve', MODELS.sleeve, true ] ] as const ) {
 
 			const geometry = new PatchGeometry( make(), { segmentsU: 12, segmentsV: 12 } );
 			const pos = attr( geometry, 'position' ), uv = attr( geometry, 'uv' );
@@ -201,11 +207,12 @@ describe( 'PatchGeometry arc-length uv (mm)', () => {
 				for ( let i = 0; i < nu; i ++ ) {
 
 					const k = j * nu + i;
-					for ( const m of [ i + 1 < nu ? k + 1 : - 1, j + 1 < nv ? k + nu : - 1 ] ) {
+					for ( const [ m, along ] of [ [ i + 1 < nu ? k + 1 : - 1, 'x' ], [ j + 1 < nv ? k + nu : - 1, 'y' ] ] as const ) {
 
 						if ( m < 0 ) continue;
 						const d3 = vec3( pos, k ).distanceTo( vec3( pos, m ) );
-						const d2 = Math.hypot( uv.getX( k ) - uv.getX( m ), uv.getY( k ) - uv.getY( m ) );
+						const dx = uv.getX( k ) - uv.getX( m ), dy = uv.getY( k ) - uv.getY( m );
+						const d2 = sheared ? Math.abs( along === 'x' ? dx : dy ) : Math.hypot( dx, dy );
 						worst = Math.max( worst, Math.abs( d2 / d3 - 1 ) );
 
 					}
@@ -222,13 +229,15 @@ describe( 'PatchGeometry arc-length uv (mm)', () => {
 
 	it( 'the sleeve\'s rows measure its circumference, its columns its length', () => {
 
-		const geometry = new PatchGeometry( sleeve( { lengthMm: 400, radiusMm: 60, cuffRadiusMm: 40 } ), { segmentsU: 16, segmentsV: 4 } );
+		const geometry = new PatchGeometry( sleeve( { ...TUBE, lengthMm: 400, capRadiusMm: 60, cuffRadiusMm: 40 } ), { segmentsU: 16, segmentsV: 4 } );
 		const uv = attr( geometry, 'uv' );
 		const nu = geometry.verticesU, nv = geometry.verticesV;
-		// Bottom row (cuff, r = 40), top row (r = 60): cubic quarter circles are within 0.03 % of round.
+		// Bottom row (cuff, r = 40), top row (head, r = 60): cubic quarter circles are within 0.03 % of round.
 		expect( uv.getX( nu - 1 ) / ( 2 * Math.PI * 40 ) ).toBeCloseTo( 1, 3 );
 		expect( uv.getX( nv * nu - 1 ) / ( 2 * Math.PI * 60 ) ).toBeCloseTo( 1, 3 );
-		expect( uv.getY( ( nv - 1 ) * nu ) ).toBeCloseTo( Math.hypot( 400, 20 ), 2 );
+		// A straight tube of radius 50: its columns are its length.
+		const tube = new PatchGeometry( sleeve( { ...TUBE, lengthMm: 400 } ), { segmentsU: 16, segmentsV: 4 } );
+		expect( attr( tube, 'uv' ).getY( ( tube.verticesV - 1 ) * tube.verticesU ) ).toBeCloseTo( 400, 2 );
 
 	} );
 
@@ -366,7 +375,7 @@ describe( 'PatchGeometry seams', () => {
 			}
 
 			expect( uv.getX( first ) ).toBe( 0 );
-			expect( uv.getX( last ) ).toBeGreaterThan( 2 * Math.PI * 41 );
+			expect( uv.getX( last ) ).toBeGreaterThan( 2 * Math.PI * 39 ); // the cuff's radius is 40 mm
 			expect( uv.getY( last ) ).toBeCloseTo( uv.getY( first ), 3 );
 
 		}

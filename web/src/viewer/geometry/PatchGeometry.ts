@@ -1,5 +1,7 @@
 import { BufferAttribute, BufferGeometry, Vector2, Vector3 } from 'three';
 
+import type { BezierPatch } from './BezierPatch.js';
+import { PatchModel } from './PatchModel.js';
 import type { PatchSurface } from './PatchSurface.js';
 
 export interface PatchGeometryOptions {
@@ -7,11 +9,30 @@ export interface PatchGeometryOptions {
 	segmentsU?: number;
 	/** Quads along v in each patch. Default 16. */
 	segmentsV?: number;
+	/**
+	 * Vertices of different grids closer than this (mm) are one point of a seam: the later grid's vertex
+	 * takes the earlier one's position, and their normals are averaged where they agree within 60°.
+	 * Default 1e-3 mm.
+	 */
+	seamToleranceMm?: number;
+}
+
+/** Where one grid's vertices are in the geometry. */
+export interface PatchGrid {
+	readonly surface: PatchSurface;
+	/** Its first vertex. */
+	readonly vertexOffset: number;
+	/** Vertices along u and along v. */
+	readonly verticesU: number;
+	readonly verticesV: number;
+	/** Largest uv in mm (its longest row's and column's length). */
+	readonly uvMax: Vector2;
 }
 
 /**
- * Tessellates a PatchSurface into one vertex grid ((cols · segmentsU + 1) × (rows · segmentsV + 1),
- * row-major along u, v = 0 first) with attributes:
+ * Tessellates a PatchSurface — or each grid of a PatchModel — into one BufferGeometry (one draw call).
+ * Each grid is one vertex grid ((cols · segmentsU + 1) × (rows · segmentsV + 1), row-major along u,
+ * v = 0 first; the grids one after another in the model's order) with attributes:
  *
  * - `position` (mm), `normal` — normalize(∂P/∂u × ∂P/∂v), with the limit taken on collapsed edges;
  * - `tangent` (vec4) — xyz: ∂P/∂u orthonormalised against the normal; w: ±1 so that
@@ -24,12 +45,16 @@ export interface PatchGeometryOptions {
  *   the same physical size everywhere along rows and columns;
  * - an index (two counter-clockwise triangles per quad, front face on the normal's side).
  *
- * Vertices on a boundary between patches are single vertices, so there are no cracks and uv is
- * continuous across the seam. On a closed direction the last row / column repeats the first one's
+ * Vertices on a boundary between patches of one grid are single vertices, so there are no cracks and
+ * uv is continuous across the seam. On a closed direction the last row / column repeats the first one's
  * position, normal and tangent exactly, with the uv continuing (0 → the full length), as a texture
- * seam needs.
+ * seam needs. Between grids, the vertices of a shared edge are separate (each grid keeps its own uv),
+ * but they are found at construction (`seams`) and every `update()` gives them one position — so the
+ * mesh is watertight whatever the rounding of two different patch evaluations — and, where the grids
+ * meet smoothly, one normal. This needs the joined grids to put the same number of segments along the
+ * shared edge (the same segments in u and v when a u edge meets a v edge).
  *
- * `update()` re-evaluates position, normal and tangent from the surface's current control points into
+ * `update()` re-evaluates position, normal and tangent from the surfaces' current control points into
  * the existing arrays (no allocation) for animation; uv stays (cloth doesn't stretch with its print).
  */
 export class PatchGeometry extends BufferGeometry {
@@ -38,26 +63,42 @@ export class PatchGeometry extends BufferGeometry {
 
 	override readonly type: string = 'PatchGeometry';
 
+	/** Every grid tessellated (a single surface is a model of one grid). */
+	readonly model: PatchModel;
+	/** The first grid (the only one of a single-surface geometry). */
 	readonly surface: PatchSurface;
 	readonly segmentsU: number;
 	readonly segmentsV: number;
+	readonly seamToleranceMm: number;
 
-	/** Vertices along u and along v. */
+	/** The grids' vertex ranges, in the model's order. */
+	readonly grids: readonly PatchGrid[];
+
+	/** Vertices along u and along v of the first grid. */
 	readonly verticesU: number;
 	readonly verticesV: number;
 
-	/** Largest uv in mm (the longest row's and column's length). */
+	/** Largest uv in mm over all grids. */
 	readonly uvMax = new Vector2();
 
-	/** Per vertex: the patch evaluated, and its local (u, v). */
+	/**
+	 * Seam vertex pairs [to0, from0, to1, from1, …]: vertex `to` (a later grid) is the same point as
+	 * vertex `from` (an earlier one; every vertex of a seam point names that point's first vertex).
+	 */
+	readonly seams: Uint32Array;
+
+	/** Every grid's patches, one list; per vertex the patch evaluated and its local (u, v). */
+	private readonly _patches: BezierPatch[];
 	private readonly _patchIndex: Uint32Array;
 	private readonly _patchUV: Float64Array;
+	/** Per seam pair: 1 if the two normals are averaged (a smooth join), 0 at a crease. */
+	private readonly _seamSmooth: Uint8Array;
 
-	constructor( surface: PatchSurface, options: PatchGeometryOptions = {} ) {
+	constructor( source: PatchSurface | PatchModel, options: PatchGeometryOptions = {} ) {
 
 		super();
 
-		const { segmentsU = 16, segmentsV = 16 } = options;
+		const { segmentsU = 16, segmentsV = 16, seamToleranceMm = 1e-3 } = options;
 
 		if ( ! Number.isInteger( segmentsU ) || ! Number.isInteger( segmentsV ) || segmentsU < 1 || segmentsV < 1 ) {
 
@@ -65,51 +106,70 @@ export class PatchGeometry extends BufferGeometry {
 
 		}
 
-		this.name = surface.name;
-		this.surface = surface;
+		const model = PatchModel.from( source );
+		this.name = model.name;
+		this.model = model;
+		this.surface = model.surfaces[ 0 ];
 		this.segmentsU = segmentsU;
 		this.segmentsV = segmentsV;
+		this.seamToleranceMm = seamToleranceMm;
 
-		const nu = surface.cols * segmentsU + 1;
-		const nv = surface.rows * segmentsV + 1;
-		const count = nu * nv;
-		this.verticesU = nu;
-		this.verticesV = nv;
+		const grids: PatchGrid[] = [];
+		this._patches = [];
+		let count = 0, quads = 0;
+
+		for ( const surface of model.surfaces ) {
+
+			const nu = surface.cols * segmentsU + 1, nv = surface.rows * segmentsV + 1;
+			grids.push( { surface, vertexOffset: count, verticesU: nu, verticesV: nv, uvMax: new Vector2() } );
+			count += nu * nv;
+			quads += ( nu - 1 ) * ( nv - 1 );
+
+		}
+
+		this.grids = grids;
+		this.verticesU = grids[ 0 ].verticesU;
+		this.verticesV = grids[ 0 ].verticesV;
 
 		// Which patch and local parameters each vertex is evaluated with: a vertex on a patch boundary
 		// belongs to the higher-index patch (u = 0), the last one to the last patch (u = 1).
 		this._patchIndex = new Uint32Array( count );
 		this._patchUV = new Float64Array( 2 * count );
-
-		for ( let j = 0; j < nv; j ++ ) {
-
-			const r = Math.min( Math.floor( j / segmentsV ), surface.rows - 1 );
-			const v = ( j - r * segmentsV ) / segmentsV;
-
-			for ( let i = 0; i < nu; i ++ ) {
-
-				const c = Math.min( Math.floor( i / segmentsU ), surface.cols - 1 );
-				const u = ( i - c * segmentsU ) / segmentsU;
-				const k = j * nu + i;
-				this._patchIndex[ k ] = r * surface.cols + c;
-				this._patchUV[ 2 * k ] = u;
-				this._patchUV[ 2 * k + 1 ] = v;
-
-			}
-
-		}
-
-		const quads = ( nu - 1 ) * ( nv - 1 );
 		const index = count > 65535 ? new Uint32Array( 6 * quads ) : new Uint16Array( 6 * quads );
 		let n = 0;
 
-		for ( let j = 0; j < nv - 1; j ++ ) {
+		for ( const { surface, vertexOffset, verticesU: nu, verticesV: nv } of grids ) {
 
-			for ( let i = 0; i < nu - 1; i ++ ) {
+			const first = this._patches.length;
+			this._patches.push( ...surface.patches );
 
-				const a = j * nu + i, b = a + 1, d = a + nu, c = d + 1;
-				index[ n ++ ] = a; index[ n ++ ] = b; index[ n ++ ] = d;
-				index[ n ++ ] = b; index[ n ++ ] = c; index[ n ++ ] = d;
+			for ( let j = 0; j < nv; j ++ ) {
+
+				const r = Math.min( Math.floor( j / segmentsV ), surface.rows - 1 );
+				const v = ( j - r * segmentsV ) / segmentsV;
+
+				for ( let i = 0; i < nu; i ++ ) {
+
+					const c = Math.min( Math.floor( i / segmentsU ), surface.cols - 1 );
+					const u = ( i - c * segmentsU ) / segmentsU;
+					const k = vertexOffset + j * nu + i;
+					this._patchIndex[ k ] = first + r * surface.cols + c;
+					this._patchUV[ 2 * k ] = u;
+					this._patchUV[ 2 * k + 1 ] = v;
+
+				}
+
+			}
+
+			for ( let j = 0; j < nv - 1; j ++ ) {
+
+				for ( let i = 0; i < nu - 1; i ++ ) {
+
+					const a = vertexOffset + j * nu + i, b = a + 1, d = a + nu, c = d + 1;
+					index[ n ++ ] = a; index[ n ++ ] = b; index[ n ++ ] = d;
+					index[ n ++ ] = b; index[ n ++ ] = c; index[ n ++ ] = d;
+
+				}
 
 			}
 
@@ -121,20 +181,42 @@ export class PatchGeometry extends BufferGeometry {
 		this.setAttribute( 'tangent', new BufferAttribute( new Float32Array( 4 * count ), 4 ) );
 		this.setAttribute( 'uv', new BufferAttribute( new Float32Array( 2 * count ), 2 ) );
 
+		this.seams = new Uint32Array( 0 );
+		this._seamSmooth = new Uint8Array( 0 );
+		this.update( false );
+
+		if ( grids.length > 1 ) {
+
+			this.seams = this._findSeams();
+			this._seamSmooth = new Uint8Array( this.seams.length / 2 );
+
+		}
+
 		this.update( true );
 		this.computeArcLengthUVs();
 
 	}
 
-	/** Vertex index of grid vertex i (along u), j (along v). */
-	vertexIndex( i: number, j: number ): number {
+	/** Vertex index of grid vertex i (along u), j (along v) of grid `grid` (default the first). */
+	vertexIndex( i: number, j: number, grid = 0 ): number {
 
-		return j * this.verticesU + i;
+		const g = this.grids[ grid ];
+		return g.vertexOffset + j * g.verticesU + i;
 
 	}
 
 	/**
-	 * Re-evaluates position, normal and tangent from the surface's current control points, in place
+	 * Vertex k's point as its own patch evaluates it (before seams are joined and in double precision):
+	 * for tests and tools; `update()` is what fills the attributes.
+	 */
+	evaluateVertex( k: number, target: Vector3 ): Vector3 {
+
+		return this._patches[ this._patchIndex[ k ] ].evaluate( this._patchUV[ 2 * k ], this._patchUV[ 2 * k + 1 ], target );
+
+	}
+
+	/**
+	 * Re-evaluates position, normal and tangent from the surfaces' current control points, in place
 	 * (the same typed arrays; `needsUpdate` set). Allocation-free: call it every frame after moving
 	 * control points. `updateBounds` recomputes the bounding sphere (and box, if one was computed).
 	 */
@@ -146,8 +228,8 @@ export class PatchGeometry extends BufferGeometry {
 		const pa = position.array as Float32Array;
 		const na = normal.array as Float32Array;
 		const ta = tangent.array as Float32Array;
-		const patches = this.surface.patches;
-		const count = this.verticesU * this.verticesV;
+		const patches = this._patches;
+		const count = this._patchIndex.length;
 
 		for ( let k = 0; k < count; k ++ ) {
 
@@ -160,6 +242,7 @@ export class PatchGeometry extends BufferGeometry {
 
 		}
 
+		this._joinSeams( pa, na, ta );
 		this._closeSeams( pa, na, ta );
 
 		position.needsUpdate = true;
@@ -178,109 +261,225 @@ export class PatchGeometry extends BufferGeometry {
 	}
 
 	/**
-	 * Recomputes `uv` (mm) as arc length from the surface's current control points: uv.x of vertex
-	 * (i, j) is the length of row j from U = 0 to vertex i, uv.y the length of column i from V = 0 to
-	 * vertex j (Gauss–Legendre on |∂P/∂u|, |∂P/∂v| between neighbouring vertices). Done once by the
-	 * constructor; `update()` leaves uv alone.
+	 * Recomputes `uv` (mm) as arc length from the surfaces' current control points: in each grid, uv.x
+	 * of vertex (i, j) is the length of row j from U = 0 to vertex i, uv.y the length of column i from
+	 * V = 0 to vertex j (Gauss–Legendre on |∂P/∂u|, |∂P/∂v| between neighbouring vertices). Done once
+	 * by the constructor; `update()` leaves uv alone.
 	 */
 	computeArcLengthUVs(): this {
 
 		const uv = this.getAttribute( 'uv' ) as BufferAttribute;
 		const ua = uv.array as Float32Array;
-		const patches = this.surface.patches;
-		const nu = this.verticesU, nv = this.verticesV;
 		const su = this.segmentsU, sv = this.segmentsV;
-		const cols = this.surface.cols, rows = this.surface.rows;
-		let maxU = 0, maxV = 0;
+		let maxAllU = 0, maxAllV = 0;
 
-		// Along u, row by row.
-		for ( let j = 0; j < nv; j ++ ) {
+		for ( const grid of this.grids ) {
 
-			const k0 = j * nu;
-			const r = Math.floor( this._patchIndex[ k0 ] / cols );
-			const v = this._patchUV[ 2 * k0 + 1 ];
-			let s = 0;
-			ua[ 2 * k0 ] = 0;
+			const { surface, vertexOffset: o, verticesU: nu, verticesV: nv } = grid;
+			const patches = surface.patches;
+			const cols = surface.cols, rows = surface.rows;
+			let maxU = 0, maxV = 0;
 
-			for ( let i = 0; i < nu - 1; i ++ ) {
+			// Along u, row by row.
+			for ( let j = 0; j < nv; j ++ ) {
 
-				const c = Math.floor( i / su );
-				const patch = patches[ r * cols + c ];
-				const a = ( i - c * su ) / su, b = a + 1 / su;
-
-				for ( let g = 0; g < GAUSS_X.length; g ++ ) {
-
-					patch.derivatives( a + ( b - a ) * GAUSS_X[ g ], v, null, _du, _dv );
-					s += ( b - a ) * GAUSS_W[ g ] * _du.length();
-
-				}
-
-				ua[ 2 * ( k0 + i + 1 ) ] = s;
-
-			}
-
-			maxU = Math.max( maxU, s );
-
-		}
-
-		// Along v, column by column.
-		for ( let i = 0; i < nu; i ++ ) {
-
-			const c = this._patchIndex[ i ] % cols;
-			const u = this._patchUV[ 2 * i ];
-			let s = 0;
-			ua[ 2 * i + 1 ] = 0;
-
-			for ( let j = 0; j < nv - 1; j ++ ) {
-
+				const k0 = o + j * nu;
 				const r = Math.min( Math.floor( j / sv ), rows - 1 );
-				const patch = patches[ r * cols + c ];
-				const a = ( j - r * sv ) / sv, b = a + 1 / sv;
+				const v = this._patchUV[ 2 * k0 + 1 ];
+				let s = 0;
+				ua[ 2 * k0 ] = 0;
 
-				for ( let g = 0; g < GAUSS_X.length; g ++ ) {
+				for ( let i = 0; i < nu - 1; i ++ ) {
 
-					patch.derivatives( u, a + ( b - a ) * GAUSS_X[ g ], null, _du, _dv );
-					s += ( b - a ) * GAUSS_W[ g ] * _dv.length();
+					const c = Math.floor( i / su );
+					const patch = patches[ r * cols + c ];
+					const a = ( i - c * su ) / su, b = a + 1 / su;
+
+					for ( let g = 0; g < GAUSS_X.length; g ++ ) {
+
+						patch.derivatives( a + ( b - a ) * GAUSS_X[ g ], v, null, _du, _dv );
+						s += ( b - a ) * GAUSS_W[ g ] * _du.length();
+
+					}
+
+					ua[ 2 * ( k0 + i + 1 ) ] = s;
 
 				}
 
-				ua[ 2 * ( ( j + 1 ) * nu + i ) + 1 ] = s;
+				maxU = Math.max( maxU, s );
 
 			}
 
-			maxV = Math.max( maxV, s );
+			// Along v, column by column.
+			for ( let i = 0; i < nu; i ++ ) {
+
+				const c = Math.min( Math.floor( i / su ), cols - 1 );
+				const u = this._patchUV[ 2 * ( o + i ) ];
+				let s = 0;
+				ua[ 2 * ( o + i ) + 1 ] = 0;
+
+				for ( let j = 0; j < nv - 1; j ++ ) {
+
+					const r = Math.min( Math.floor( j / sv ), rows - 1 );
+					const patch = patches[ r * cols + c ];
+					const a = ( j - r * sv ) / sv, b = a + 1 / sv;
+
+					for ( let g = 0; g < GAUSS_X.length; g ++ ) {
+
+						patch.derivatives( u, a + ( b - a ) * GAUSS_X[ g ], null, _du, _dv );
+						s += ( b - a ) * GAUSS_W[ g ] * _dv.length();
+
+					}
+
+					ua[ 2 * ( o + ( j + 1 ) * nu + i ) + 1 ] = s;
+
+				}
+
+				maxV = Math.max( maxV, s );
+
+			}
+
+			grid.uvMax.set( maxU, maxV );
+			maxAllU = Math.max( maxAllU, maxU );
+			maxAllV = Math.max( maxAllV, maxV );
 
 		}
 
-		this.uvMax.set( maxU, maxV );
+		this.uvMax.set( maxAllU, maxAllV );
 		uv.needsUpdate = true;
 		return this;
 
 	}
 
-	/** A new geometry of the same surface (sharing its control points) and segments. */
+	/** A new geometry of the same surfaces (sharing their control points) and segments. */
 	override clone(): this {
 
-		return new PatchGeometry( this.surface, { segmentsU: this.segmentsU, segmentsV: this.segmentsV } ) as this;
+		return new PatchGeometry( this.model, { segmentsU: this.segmentsU, segmentsV: this.segmentsV, seamToleranceMm: this.seamToleranceMm } ) as this;
 
 	}
 
-	/** Copies the last row / column of a closed direction from the first (the seam is exact). */
+	/** Copies the last row / column of each grid's closed direction from its first (the seam is exact). */
 	private _closeSeams( pa: Float32Array, na: Float32Array, ta: Float32Array ): void {
 
-		const nu = this.verticesU, nv = this.verticesV;
+		for ( const { surface, vertexOffset: o, verticesU: nu, verticesV: nv } of this.grids ) {
 
-		if ( this.surface.closedU ) {
+			if ( surface.closedU ) {
 
-			for ( let j = 0; j < nv; j ++ ) copyVertex( j * nu + nu - 1, j * nu, pa, na, ta );
+				for ( let j = 0; j < nv; j ++ ) copyVertex( o + j * nu + nu - 1, o + j * nu, pa, na, ta );
+
+			}
+
+			if ( surface.closedV ) {
+
+				for ( let i = 0; i < nu; i ++ ) copyVertex( o + ( nv - 1 ) * nu + i, o + i, pa, na, ta );
+
+			}
 
 		}
 
-		if ( this.surface.closedV ) {
+	}
 
-			for ( let i = 0; i < nu; i ++ ) copyVertex( ( nv - 1 ) * nu + i, i, pa, na, ta );
+	/**
+	 * Seams between grids: one position per seam point (the first vertex's), and one normal — the mean —
+	 * where the grids' normals agree within 60° (a G¹ or nearly G¹ join, so the shading shows no line);
+	 * across a sharper crease each side keeps its own. Tangents are re-orthonormalised against the normal,
+	 * keeping their direction and handedness (the uv stays each grid's own).
+	 */
+	private _joinSeams( pa: Float32Array, na: Float32Array, ta: Float32Array ): void {
+
+		const seams = this.seams, smooth = this._seamSmooth;
+		const pairs = seams.length / 2;
+		if ( pairs === 0 ) return;
+
+		for ( let s = 0; s < pairs; s ++ ) {
+
+			const a = 3 * seams[ 2 * s ], b = 3 * seams[ 2 * s + 1 ];
+			smooth[ s ] = na[ a ] * na[ b ] + na[ a + 1 ] * na[ b + 1 ] + na[ a + 2 ] * na[ b + 2 ] > 0.5 ? 1 : 0;
 
 		}
+
+		for ( let s = 0; s < pairs; s ++ ) {
+
+			if ( smooth[ s ] === 0 ) continue;
+			const a = 3 * seams[ 2 * s ], b = 3 * seams[ 2 * s + 1 ];
+			na[ b ] += na[ a ]; na[ b + 1 ] += na[ a + 1 ]; na[ b + 2 ] += na[ a + 2 ];
+
+		}
+
+		for ( let s = 0; s < pairs; s ++ ) {
+
+			if ( smooth[ s ] === 0 ) continue;
+			normalize3( na, 3 * seams[ 2 * s + 1 ] );
+
+		}
+
+		for ( let s = 0; s < pairs; s ++ ) {
+
+			const to = seams[ 2 * s ], from = seams[ 2 * s + 1 ];
+			pa[ 3 * to ] = pa[ 3 * from ]; pa[ 3 * to + 1 ] = pa[ 3 * from + 1 ]; pa[ 3 * to + 2 ] = pa[ 3 * from + 2 ];
+			if ( smooth[ s ] === 0 ) continue;
+			na[ 3 * to ] = na[ 3 * from ]; na[ 3 * to + 1 ] = na[ 3 * from + 1 ]; na[ 3 * to + 2 ] = na[ 3 * from + 2 ];
+			orthonormalizeTangent( na, ta, to );
+			orthonormalizeTangent( na, ta, from );
+
+		}
+
+	}
+
+	/** Pairs of coinciding boundary vertices of different grids (a spatial hash of the boundary vertices). */
+	private _findSeams(): Uint32Array {
+
+		const pa = ( this.getAttribute( 'position' ) as BufferAttribute ).array as Float32Array;
+		const tolerance = this.seamToleranceMm;
+		const cell = 4 * tolerance;
+		const buckets = new Map<string, number[]>();
+		const gridOf = new Map<number, number>();
+		const pairs: number[] = [];
+		const key = ( x: number, y: number, z: number ) => `${ x },${ y },${ z }`;
+
+		this.grids.forEach( ( { vertexOffset: o, verticesU: nu, verticesV: nv }, g ) => {
+
+			for ( let j = 0; j < nv; j ++ ) {
+
+				for ( let i = 0; i < nu; i ++ ) {
+
+					if ( j !== 0 && j !== nv - 1 && i !== 0 && i !== nu - 1 ) continue;
+					const k = o + j * nu + i;
+					const x = pa[ 3 * k ], y = pa[ 3 * k + 1 ], z = pa[ 3 * k + 2 ];
+					const cx = Math.floor( x / cell ), cy = Math.floor( y / cell ), cz = Math.floor( z / cell );
+					let match = - 1;
+
+					for ( let dz = - 1; dz <= 1 && match < 0; dz ++ ) for ( let dy = - 1; dy <= 1 && match < 0; dy ++ ) for ( let dx = - 1; dx <= 1 && match < 0; dx ++ ) {
+
+						for ( const m of buckets.get( key( cx + dx, cy + dy, cz + dz ) ) ?? [] ) {
+
+							if ( gridOf.get( m ) === g ) continue;
+							if ( Math.hypot( pa[ 3 * m ] - x, pa[ 3 * m + 1 ] - y, pa[ 3 * m + 2 ] - z ) <= tolerance ) { match = m; break; }
+
+						}
+
+					}
+
+					if ( match >= 0 ) {
+
+						pairs.push( k, match );
+
+					} else {
+
+						const b = key( cx, cy, cz );
+						const list = buckets.get( b );
+						if ( list ) list.push( k ); else buckets.set( b, [ k ] );
+						gridOf.set( k, g );
+
+					}
+
+				}
+
+			}
+
+		} );
+
+		return Uint32Array.from( pairs );
 
 	}
 
@@ -331,5 +530,23 @@ function copyVertex( to: number, from: number, pa: Float32Array, na: Float32Arra
 	na[ 3 * to ] = na[ 3 * from ]; na[ 3 * to + 1 ] = na[ 3 * from + 1 ]; na[ 3 * to + 2 ] = na[ 3 * from + 2 ];
 	ta[ 4 * to ] = ta[ 4 * from ]; ta[ 4 * to + 1 ] = ta[ 4 * from + 1 ];
 	ta[ 4 * to + 2 ] = ta[ 4 * from + 2 ]; ta[ 4 * to + 3 ] = ta[ 4 * from + 3 ];
+
+}
+
+function normalize3( a: Float32Array, o: number ): void {
+
+	const l = Math.hypot( a[ o ], a[ o + 1 ], a[ o + 2 ] );
+	if ( l > 0 ) { a[ o ] /= l; a[ o + 1 ] /= l; a[ o + 2 ] /= l; }
+
+}
+
+/** Tangent k made perpendicular to normal k again (Gram–Schmidt), its w (handedness) kept. */
+function orthonormalizeTangent( na: Float32Array, ta: Float32Array, k: number ): void {
+
+	const nx = na[ 3 * k ], ny = na[ 3 * k + 1 ], nz = na[ 3 * k + 2 ];
+	const d = ta[ 4 * k ] * nx + ta[ 4 * k + 1 ] * ny + ta[ 4 * k + 2 ] * nz;
+	const x = ta[ 4 * k ] - d * nx, y = ta[ 4 * k + 1 ] - d * ny, z = ta[ 4 * k + 2 ] - d * nz;
+	const l = Math.hypot( x, y, z );
+	if ( l > 0 ) { ta[ 4 * k ] = x / l; ta[ 4 * k + 1 ] = y / l; ta[ 4 * k + 2 ] = z / l; }
 
 }

@@ -1,5 +1,6 @@
 import { Vector3 } from 'three';
 
+import { PatchModel } from '../geometry/PatchModel.js';
 import type { PatchSurface } from '../geometry/PatchSurface.js';
 
 export type FlexMode = 'wave' | 'sway';
@@ -24,13 +25,14 @@ export interface FlexOptions {
 }
 
 /**
- * Animates a PatchSurface's control points in place: `update(t)` writes rest pose + displacement at
+ * Animates the control points of a PatchSurface, or of every grid of a PatchModel, in place: `update(t)` writes rest pose + displacement at
  * time t (seconds) into the surface's own `Vector3`s (no allocation), after which
  * `PatchGeometry.update()` re-tessellates. The rest pose is recorded at construction; `reset()` puts
  * it back. Both motions are small and nearly isometric, so the rest pose's arc-length uv stays valid.
  *
  * - wave: each control point moves along the rest surface normal at its Greville point by
- *   amplitude · sin(2π (p · direction / wavelength − t / period)).
+ *   amplitude · sin(2π (p · direction / wavelength − t / period)). A point that several grids share
+ *   is one point and moves once, along the mean of their normals, so joined grids stay joined.
  * - sway: each control point turns about the horizontal x axis through `pivot` (the top of the rest
  *   pose) by swayAngle · w · sin(2π t / period − swayLag · w), w = its depth below the top over the
  *   surface's height, so the top stays put and the bottom swings most, a little behind.
@@ -41,7 +43,9 @@ export class Flex {
 
 	readonly isFlex = true;
 
-	readonly surface: PatchSurface;
+	/** What it was given; `model` is the same points as a PatchModel. */
+	readonly surface: PatchSurface | PatchModel;
+	readonly model: PatchModel;
 
 	mode: FlexMode;
 	amplitudeMm: number;
@@ -60,7 +64,7 @@ export class Flex {
 	private readonly _restNormal: Float64Array;
 	private readonly _height: number;
 
-	constructor( surface: PatchSurface, options: FlexOptions = {} ) {
+	constructor( surface: PatchSurface | PatchModel, options: FlexOptions = {} ) {
 
 		const {
 			mode = 'wave',
@@ -73,6 +77,7 @@ export class Flex {
 		} = options;
 
 		this.surface = surface;
+		this.model = PatchModel.from( surface );
 		this.mode = mode;
 		this.amplitudeMm = amplitudeMm;
 		this.wavelengthMm = wavelengthMm;
@@ -81,20 +86,16 @@ export class Flex {
 		this.swayAngle = swayAngle;
 		this.swayLag = swayLag;
 
-		const points = surface.controlPoints;
-		const params = surface.controlPointParameters;
+		const points = this.model.controlPoints;
 		this._rest = new Float64Array( 3 * points.length );
-		this._restNormal = new Float64Array( 3 * points.length );
+		this._restNormal = this.model.controlPointNormals();
 
-		const n = new Vector3();
 		let minY = Infinity, maxY = - Infinity, minZ = Infinity, maxZ = - Infinity;
 
 		for ( let k = 0; k < points.length; k ++ ) {
 
 			const p = points[ k ];
 			this._rest[ 3 * k ] = p.x; this._rest[ 3 * k + 1 ] = p.y; this._rest[ 3 * k + 2 ] = p.z;
-			surface.normalAt( params[ 2 * k ], params[ 2 * k + 1 ], n );
-			this._restNormal[ 3 * k ] = n.x; this._restNormal[ 3 * k + 1 ] = n.y; this._restNormal[ 3 * k + 2 ] = n.z;
 			minY = Math.min( minY, p.y ); maxY = Math.max( maxY, p.y );
 			minZ = Math.min( minZ, p.z ); maxZ = Math.max( maxZ, p.z );
 
@@ -137,7 +138,7 @@ export class Flex {
 
 	private _pose(): this {
 
-		const points = this.surface.controlPoints;
+		const points = this.model.controlPoints;
 		const rest = this._rest;
 		const phase = ( 2 * Math.PI * this._clock[ TIME ] ) / this.periodSeconds;
 
@@ -180,7 +181,7 @@ export class Flex {
 	/** Puts the control points back to the rest pose. */
 	reset(): this {
 
-		const points = this.surface.controlPoints;
+		const points = this.model.controlPoints;
 		const rest = this._rest;
 		for ( let i = 0; i < points.length; i ++ ) points[ i ].set( rest[ 3 * i ], rest[ 3 * i + 1 ], rest[ 3 * i + 2 ] );
 		return this;

@@ -1,7 +1,7 @@
 import { Box3, Vector3 } from 'three';
 
 import { PatchGeometry } from '../geometry/PatchGeometry.js';
-import type { PatchSurface } from '../geometry/PatchSurface.js';
+import { PatchModel } from '../geometry/PatchModel.js';
 import { drape } from './drape.js';
 import { flatSwatch } from './flatSwatch.js';
 import { mannequin } from './mannequin.js';
@@ -12,27 +12,33 @@ export type ModelName = typeof MODEL_NAMES[ number ];
 
 export interface CatalogueModel {
 	readonly name: ModelName;
-	readonly surface: PatchSurface;
+	/** The model's grids of Bézier patches (one for the swatch, drape and sleeve; six for the mannequin). */
+	readonly patches: PatchModel;
+	/** All grids in one geometry: one draw call. */
 	readonly geometry: PatchGeometry;
 	/** Radius of the bounding sphere about the origin, mm: the default camera frames it. */
 	readonly radiusMm: number;
 }
 
-/** Quads per patch along u and v: enough for smooth silhouettes and flex, ~30–60k triangles. */
+/**
+ * Quads per patch along u and v: enough for smooth silhouettes and flex, ~30–60k triangles (swatch 4
+ * patches: 4.6k; drape 96: 36.9k; sleeve 32: 32.8k; mannequin 110: 43.1k). The mannequin's grids meet
+ * u edge to v edge at the armholes, so its segments are equal in u and v.
+ */
 const SEGMENTS: Record<ModelName, { segmentsU: number; segmentsV: number }> = {
 	swatch: { segmentsU: 24, segmentsV: 24 },
-	drape: { segmentsU: 24, segmentsV: 32 },
-	sleeve: { segmentsU: 32, segmentsV: 48 },
-	mannequin: { segmentsU: 48, segmentsV: 40 },
+	drape: { segmentsU: 12, segmentsV: 16 },
+	sleeve: { segmentsU: 32, segmentsV: 16 },
+	mannequin: { segmentsU: 14, segmentsV: 14 },
 };
 
-function surfaceFor( name: ModelName ): PatchSurface {
+function patchesFor( name: ModelName ): PatchModel {
 
 	switch ( name ) {
 
-		case 'swatch': return flatSwatch();
-		case 'drape': return drape();
-		case 'sleeve': return sleeve();
+		case 'swatch': return PatchModel.from( flatSwatch() );
+		case 'drape': return PatchModel.from( drape() );
+		case 'sleeve': return PatchModel.from( sleeve() );
 		case 'mannequin': return mannequin();
 
 	}
@@ -45,12 +51,12 @@ function surfaceFor( name: ModelName ): PatchSurface {
  */
 export function createCatalogueModel( name: ModelName ): CatalogueModel {
 
-	const surface = surfaceFor( name );
-	const geometry = new PatchGeometry( surface, SEGMENTS[ name ] );
+	const patches = patchesFor( name );
+	const geometry = new PatchGeometry( patches, SEGMENTS[ name ] );
 	geometry.computeBoundingBox();
 	const box = geometry.boundingBox ?? new Box3();
 	const corner = new Vector3( Math.max( Math.abs( box.min.x ), Math.abs( box.max.x ) ),
 		Math.max( Math.abs( box.min.y ), Math.abs( box.max.y ) ), Math.max( Math.abs( box.min.z ), Math.abs( box.max.z ) ) );
-	return { name, surface, geometry, radiusMm: corner.length() };
+	return { name, patches, geometry, radiusMm: corner.length() };
 
 }

@@ -126,3 +126,18 @@ function offset( p: ProfilePoint, d: ProfilePoint, k: number ): ProfilePoint {
 	return { y: p.y + k * d.y, rx: p.rx + k * d.rx, rz: p.rz + k * d.rz };
 
 }
+
+/**
+ * The angle (radians, from 0 at s = 0 to 2π at s = 1) to use around a ring that `hermiteNet` turns into
+ * `arcs` cubic arcs. Hermite interpolation with the true derivative of a uniform angle makes each arc's
+ * handles Δφ/3 of the radius long, which dents a quarter circle by 1.5 % at its middle; the optimal
+ * handle is (4/3) tan(Δφ/4). This angle equals the uniform one at the arc ends, but its derivative
+ * there is larger by the ratio of the two, so the arcs come out as the best cubic circles (0.03 %).
+ */
+export function ringAngle( s: number, arcs: number ): number {
+
+	const dphi = ( 2 * Math.PI ) / arcs;
+	const ratio = ( 4 * Math.tan( dphi / 4 ) ) / dphi;
+	return 2 * Math.PI * s + ( ( ratio - 1 ) / arcs ) * Math.sin( 2 * Math.PI * arcs * s );
+
+}

@@ -1,53 +1,64 @@
+import { Vector3 } from 'three';
+
 import { PatchSurface } from '../geometry/PatchSurface.js';
-import { hermiteNet } from './controlNets.js';
+import { DRAPE_NET } from './drapeNet.generated.js';
 
 export interface DrapeOptions {
-	/** Hanging width along x (the folds make the cloth itself wider). Default 300 mm. */
-	widthMm?: number;
-	/** Drop along y. Default 400 mm. */
-	heightMm?: number;
-	/** Whole folds (sine periods) across the width. Default 3. */
-	folds?: number;
-	/** Fold depth (sine amplitude along z) at the hem; the top has 40 % of it. Default 18 mm. */
-	foldDepthMm?: number;
-	/** How far the middle sags below the corners it hangs from. Default 12 mm. */
-	droopMm?: number;
-	/** Patch rows (along v). Default 3. */
-	rows?: number;
-	/** Patch columns (along u). Default 2 · folds (one per half fold). */
-	cols?: number;
 	name?: string;
 }
 
 /**
- * A cloth hanging in vertical folds, centred on the origin, facing +z: u → +x across the folds,
- * v → +y up the drop. The folds (z = depth · sin(2π · folds · s)) deepen from the top to the hem and the
- * whole cloth droops gently (a parabola) between its two top corners. C¹ across patches.
+ * A curtain hanging in irregular folds from rings on a rod: the shape of a cloth simulation
+ * (web/tools/drape_fit.py: position-based dynamics of a gathered sheet, seeded), fitted by least squares
+ * with a uniform bicubic B-spline surface (DRAPE_NET; fit error in its header), whose spans are the
+ * rows × cols Bézier patches, C² across every edge. About 320 × 470 mm, centred on the origin, facing
+ * +z: u → +x along the rod, v → +y up the drop. The cloth is 420 mm wide at rest, so its uv (arc length,
+ * mm) runs further across than the hanging width.
  */
 export function drape( options: DrapeOptions = {} ): PatchSurface {
 
-	const {
-		widthMm = 300,
-		heightMm = 400,
-		folds = 3,
-		foldDepthMm = 18,
-		droopMm = 12,
-		rows = 3,
-		cols = Math.max( 2, Math.round( 2 * folds ) ),
-		name = 'drape',
-	} = options;
+	const { name = 'drape' } = options;
+	const { rows, cols, points } = DRAPE_NET;
+	const width = cols + 3;
+	const control = ( r: number, c: number, target: Vector3 ) => {
 
-	const net = hermiteNet( rows, cols, ( s, t, target ) => {
+		const k = 3 * ( r * width + c );
+		return target.set( points[ k ], points[ k + 1 ], points[ k + 2 ] );
 
-		const depth = foldDepthMm * ( 0.4 + 0.6 * ( 1 - t ) );
-		target.set(
-			widthMm * ( s - 0.5 ),
-			heightMm * ( t - 0.5 ) - droopMm * 4 * s * ( 1 - s ),
-			depth * Math.sin( 2 * Math.PI * folds * s ),
-		);
+	};
 
-	} );
+	// B-spline → Bézier along u for every control row, then along v for every column of the result.
+	const across: Vector3[][] = [];
+	for ( let r = 0; r < rows + 3; r ++ ) across.push( bezierFromBSpline( cols, ( c, t ) => control( r, c, t ) ) );
+	const columns = [];
+	for ( let c = 0; c < 3 * cols + 1; c ++ ) columns.push( bezierFromBSpline( rows, ( r, t ) => t.copy( across[ r ][ c ] ) ) );
 
+	const net: Vector3[] = [];
+	for ( let r = 0; r < 3 * rows + 1; r ++ ) for ( let c = 0; c < 3 * cols + 1; c ++ ) net.push( columns[ c ][ r ] );
 	return PatchSurface.fromControlNet( net, { name, rows, cols } );
+
+}
+
+/**
+ * The 3 · spans + 1 Bézier points of a uniform cubic B-spline with spans + 3 control points d: per span,
+ * (d0 + 4 d1 + d2) / 6, (2 d1 + d2) / 3, (d1 + 2 d2) / 3, and the next span's first point. Neighbouring
+ * spans share their end point and its handles are collinear and equal: C² by construction.
+ */
+function bezierFromBSpline( spans: number, point: ( k: number, target: Vector3 ) => Vector3 ): Vector3[] {
+
+	const d = [];
+	for ( let k = 0; k < spans + 3; k ++ ) d.push( point( k, new Vector3() ) );
+	const out: Vector3[] = [];
+
+	for ( let i = 0; i < spans; i ++ ) {
+
+		out.push( new Vector3().addScaledVector( d[ i ], 1 / 6 ).addScaledVector( d[ i + 1 ], 4 / 6 ).addScaledVector( d[ i + 2 ], 1 / 6 ) );
+		out.push( new Vector3().addScaledVector( d[ i + 1 ], 2 / 3 ).addScaledVector( d[ i + 2 ], 1 / 3 ) );
+		out.push( new Vector3().addScaledVector( d[ i + 1 ], 1 / 3 ).addScaledVector( d[ i + 2 ], 2 / 3 ) );
+
+	}
+
+	out.push( new Vector3().addScaledVector( d[ spans ], 1 / 6 ).addScaledVector( d[ spans + 1 ], 4 / 6 ).addScaledVector( d[ spans + 2 ], 1 / 6 ) );
+	return out;
 
 }
