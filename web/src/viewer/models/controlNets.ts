@@ -141,3 +141,23 @@ export function ringAngle( s: number, arcs: number ): number {
 	return 2 * Math.PI * s + ( ( ratio - 1 ) / arcs ) * Math.sin( 2 * Math.PI * arcs * s );
 
 }
+
+/**
+ * The net with every group of exactly coincident points replaced by one `Vector3` (the first). A
+ * collapsed ring (a pole) is then one point, so a motion of the control points (Flex) moves it as one
+ * and the pole cannot open into a hole.
+ */
+export function weldCoincident( net: Vector3[] ): Vector3[] {
+
+	const first = new Map<string, Vector3>();
+	return net.map( ( p ) => {
+
+		const key = `${ p.x },${ p.y },${ p.z }`;
+		const q = first.get( key );
+		if ( q ) return q;
+		first.set( key, p );
+		return p;
+
+	} );
+
+}

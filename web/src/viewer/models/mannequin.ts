@@ -2,7 +2,7 @@ import { Box3, Vector3 } from 'three';
 
 import { PatchModel } from '../geometry/PatchModel.js';
 import { PatchSurface } from '../geometry/PatchSurface.js';
-import { hermiteNet, ringAngle } from './controlNets.js';
+import { hermiteNet, ringAngle, weldCoincident } from './controlNets.js';
 
 export interface MannequinOptions {
 	name?: string;
@@ -26,7 +26,7 @@ const SECTIONS: Section[] = [
 	{ y: 95, a: 152, front: 104, back: 116, square: 0.05, z: - 4 }, // high hip
 	{ y: 185, a: 126, front: 90, back: 90, square: 0.04, z: 0 }, // waist
 	{ y: 265, a: 136, front: 100, back: 96, square: 0.05, z: 0 }, // under the bust
-	{ y: 330, a: 146, front: 128, back: 100, square: 0.1, z: 0 }, // bust
+	{ y: 330, a: 139, front: 121, back: 95, square: 0.1, z: 0 }, // bust
 	{ y: 395, a: 134, front: 112, back: 102, square: 0.08, z: 0 }, // armpits
 	{ y: 490, a: 180, front: 70, back: 76, square: 0.05, z: - 8 }, // shoulder points
 	{ y: 560, a: 58, front: 50, back: 56, square: 0, z: - 12 }, // neck base
@@ -80,7 +80,8 @@ export function mannequin( options: MannequinOptions = {} ): PatchModel {
 	const width = 3 * AROUND; // closed around: no repeated column
 
 	const section = { y: 0, a: 0, front: 0, back: 0, square: 0, z: 0 };
-	const net = hermiteNet( rows, AROUND, ( s, t, target ) => {
+	// Welded: the rings of the base's and the neck's caps collapse to single points.
+	const net = weldCoincident( hermiteNet( rows, AROUND, ( s, t, target ) => {
 
 		interpolateSection( t * rows, section );
 		// φ = 0 at the front; the column boundaries sit at π/8 + kπ/4, so a column is centred on each side.
@@ -94,7 +95,7 @@ export function mannequin( options: MannequinOptions = {} ): PatchModel {
 			section.z + depth * ( Math.cos( phi ) - q * Math.cos( 3 * phi ) ) / ( 1 - q ),
 		);
 
-	}, true );
+	}, true ) );
 
 	const at = ( row: number, col: number ) => net[ row * width + ( ( col % width ) + width ) % width ];
 	const slice = ( r0: number, r1: number, c0: number, c1: number ) => {
@@ -189,7 +190,7 @@ function arm( at: ( row: number, col: number ) => Vector3, col: number, side: nu
 	const along = [ 0, ARM.lengthMm / 2, ARM.lengthMm, ARM.lengthMm + ARM.capMm ];
 	const radii = [ ...ARM.radiiMm, 0 ];
 
-	const tube = hermiteNet( 3, 4, ( s, t, target ) => {
+	const tube = weldCoincident( hermiteNet( 3, 4, ( s, t, target ) => {
 
 		// Nodes 0..3 along (the first ring, halfway, the cut, the cap's centre), linear between them.
 		const T = 3 * t, k = Math.min( Math.max( Math.floor( T ), 0 ), 2 ), f = T - k;
@@ -201,7 +202,7 @@ function arm( at: ( row: number, col: number ) => Vector3, col: number, side: nu
 		target.copy( start ).addScaledVector( down, d )
 			.addScaledVector( out, r * Math.cos( psi ) ).addScaledVector( forward, r * Math.sin( psi ) );
 
-	}, true );
+	}, true ) ); // the cap's centre: one point
 
 	// Third ring: the tube's first handle mirrored (G¹ into the tube), shortened on the inside so the arm
 	// leaves the armpit downward instead of looping up into the hole.
