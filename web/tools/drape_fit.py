@@ -4,8 +4,8 @@
     python web/tools/drape_fit.py            # rewrites web/src/viewer/models/drapeNet.generated.ts
     python web/tools/drape_fit.py --check    # exits 1 if the committed module differs from a rerun
 
-A curtain of 420 × 460 mm (rest size) hangs from eight rings on a horizontal rod. The rings sit closer
-together than the cloth between them is wide (the top is gathered to ~60 % of its width) and at
+A curtain of 420 × 460 mm (rest size) hangs from seven rings on a horizontal rod. The rings sit closer
+together than the cloth between them is wide (the top is gathered to two thirds of its width) and at
 irregular spacings, and the sheet starts with a small random ripple (seeded), so it buckles into folds of
 uneven width and depth, as a real gathered curtain does — not the regular sine pleats a formula gives.
 
@@ -109,8 +109,7 @@ def simulate(seed: int = SEED) -> np.ndarray:
     for a in (0, 1, 2, 3):
         sets.append(((slice(None), slice(a, NX - 2, 4)), (slice(None), slice(a + 2, NX, 4)), 2 * dx, K_BEND))
         sets.append(((slice(a, NY - 2, 4), slice(None)), (slice(a + 2, NY, 4), slice(None)), 2 * dy, K_BEND))
-    # Bending sets of i, i + 2 with i ≡ a (mod 4) share no particle, but i ≡ a and i ≡ a + 2 would: the
-    # four offsets are four separate sets, which the loop above makes.
+    # Bending pairs (i, i + 2) with i ≡ a (mod 4) share no particle; a and a + 2 would, hence four sets.
 
     gravity = np.array([0.0, -GRAVITY_MM_S2, 0.0])
     for _ in range(STEPS):
@@ -217,7 +216,7 @@ def module_text(result: Drape, seed: int = SEED) -> str:
         f"\tseed: {seed},",
         f"\trows: {result.rows},",
         f"\tcols: {result.cols},",
-        f"\t/** Fit to the simulated particles: RMS and largest distance, mm. */",
+        "\t/** Fit to the simulated particles: RMS and largest distance, mm. */",
         f"\tfitRmsMm: {result.rms_mm:.3f},",
         f"\tfitMaxMm: {result.max_mm:.3f},",
         "\tpoints: [",
