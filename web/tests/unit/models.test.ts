@@ -320,18 +320,19 @@ describe( 'models', () => {
 
 	} );
 
-	it( 'mannequin: six grids sharing their edges, hip to neck 560 mm, bust 880 mm, shoulders and arms', () => {
+	it( 'mannequin: seven grids sharing their edges, hip to neck 560 mm, bust 880 mm, shoulders and arms', () => {
 
 		const model = mannequin();
-		expect( model.surfaces.length ).toBe( 6 );
+		expect( model.surfaces.length ).toBe( 7 );
 		// Shared points are one point: fewer distinct points than the grids hold between them.
 		const total = model.surfaces.reduce( ( s, g ) => s + g.controlPoints.length, 0 );
-		expect( model.controlPoints.length ).toBeLessThanOrEqual( total - 64 ); // 20 + 20 torso points, 2 × 12 armhole rings
-		const [ lower, front, back, upper, right, left ] = model.surfaces;
+		// At least the armhole band's two cut rows (26 points each), its back seam (2) and both armhole rings.
+		expect( total - model.controlPoints.length ).toBeGreaterThanOrEqual( 26 + 26 + 2 + 2 * 12 );
+		const [ lower, front, backRight, backLeft, upper, right, left ] = model.surfaces;
 		for ( const arm of [ right, left ] ) {
 
 			// The arm's first ring is the armhole's boundary: every point of it belongs to the torso's grids.
-			const torso = new Set( [ lower, front, back, upper ].flatMap( ( g ) => g.controlPoints ) );
+			const torso = new Set( [ lower, front, backRight, backLeft, upper ].flatMap( ( g ) => g.controlPoints ) );
 			for ( let k = 0; k < 12; k ++ ) expect( torso.has( arm.patches[ Math.floor( k / 3 ) ].controlPoints[ k % 3 ] ) ).toBe( true );
 
 		}
@@ -375,9 +376,9 @@ describe( 'models', () => {
 
 		// Normals outward on every grid (flux about the form's centre, or the arm's own middle) and
 		// consistently wound everywhere.
-		for ( let g = 0; g < 6; g ++ ) {
+		for ( let g = 0; g < 7; g ++ ) {
 
-			const centre = g < 4 ? new Vector3( 0, 0, 0 ) : rowCentroids( geometry, g )[ 20 ];
+			const centre = g < 5 ? new Vector3( 0, 0, 0 ) : rowCentroids( geometry, g )[ 20 ];
 			expect( outwardFlux( geometry, g, centre ), model.surfaces[ g ].name ).toBeGreaterThan( 0 );
 
 		}
@@ -447,6 +448,45 @@ describe( 'models', () => {
 
 		// The torso's own cuts are C¹ (all of them); the armholes are G¹ but for their corners.
 		expect( smooth / ( geometry.seams.length / 2 ) ).toBeGreaterThan( 0.9 );
+
+	} );
+
+	it( 'mannequin uv: mm from the centre front, one print across the torso\'s cuts, each arm its own', () => {
+
+		const geometry = new PatchGeometry( mannequin(), { segmentsU: 8, segmentsV: 8 } );
+		const pos = attr( geometry, 'position' ), uv = attr( geometry, 'uv' );
+
+		// The centre front (x = 0, well in front: not the back of the caps' tiny rings) is uv.x = 0 on every torso grid that reaches it.
+		let onCentre = 0;
+		for ( let g = 0; g < 5; g ++ ) {
+
+			const { vertexOffset: o, verticesU: nu, verticesV: nv } = geometry.grids[ g ];
+			for ( let k = o; k < o + nu * nv; k ++ ) {
+
+				if ( Math.abs( pos.getX( k ) ) < 1e-3 && pos.getZ( k ) > 20 ) { expect( Math.abs( uv.getX( k ) ) ).toBeLessThan( 0.01 ); onCentre ++; }
+
+			}
+
+		}
+
+		expect( onCentre ).toBeGreaterThan( 50 );
+
+		// Seam vertices between torso grids carry the same uv (one print); the arms' differ (a sleeve seam).
+		const gridOf = ( k: number ) => geometry.grids.findIndex( ( g ) => k >= g.vertexOffset && k < g.vertexOffset + g.verticesU * g.verticesV );
+		let torsoPairs = 0;
+		for ( let s = 0; s < geometry.seams.length; s += 2 ) {
+
+			const a = geometry.seams[ s ], b = geometry.seams[ s + 1 ];
+			if ( gridOf( a ) >= 5 || gridOf( b ) >= 5 ) continue;
+			// …but at the centre back, where the closed grids' seam is, uv.x jumps by the circumference.
+			if ( pos.getZ( a ) < 0 && Math.abs( pos.getX( a ) ) < 1e-3 ) continue;
+			torsoPairs ++;
+			expect( Math.abs( uv.getX( a ) - uv.getX( b ) ) ).toBeLessThan( 0.01 );
+			expect( Math.abs( uv.getY( a ) - uv.getY( b ) ) ).toBeLessThan( 0.01 );
+
+		}
+
+		expect( torsoPairs ).toBeGreaterThan( 50 );
 
 	} );
 

@@ -25,7 +25,7 @@ export interface PatchGrid {
 	/** Vertices along u and along v. */
 	readonly verticesU: number;
 	readonly verticesV: number;
-	/** Largest uv in mm (its longest row's and column's length). */
+	/** Its longest row's and column's length in uv, mm. */
 	readonly uvMax: Vector2;
 }
 
@@ -39,10 +39,11 @@ export interface PatchGrid {
  *   w · (normal × tangent) points along ∂P/∂v. This is three.js's convention (its shaders build the
  *   bitangent as cross(normal, tangent.xyz) · w), and it ties the normal map to the surface: texture
  *   +x (image right) ↔ +u, texture +y (image up) ↔ +v, i.e. the capture frame on the flat swatch;
- * - `uv` in millimetres — arc length along u (the row's own length from U = 0) and along v (the
- *   column's own length from V = 0), integrated numerically and accumulated across patches, so a
- *   material tiles a repeat of R mm with uv / R (e.g. texture.repeat = 1 / R) and a texel covers
- *   the same physical size everywhere along rows and columns;
+ * - `uv` in millimetres — arc length along u (the row's own length from U = `uvOriginU`, 0 unless the
+ *   surface says otherwise, e.g. a garment's centre front) and along v (the column's own length from
+ *   V = 0), integrated numerically and accumulated across patches, so a material tiles a repeat of R mm
+ *   with uv / R (e.g. texture.repeat = 1 / R) and a texel covers the same physical size everywhere along
+ *   rows and columns. A grid cut from a larger surface (`uvParent`) is measured on that surface;
  * - an index (two counter-clockwise triangles per quad, front face on the normal's side).
  *
  * Vertices on a boundary between patches of one grid are single vertices, so there are no cracks and
@@ -262,9 +263,10 @@ export class PatchGeometry extends BufferGeometry {
 
 	/**
 	 * Recomputes `uv` (mm) as arc length from the surfaces' current control points: in each grid, uv.x
-	 * of vertex (i, j) is the length of row j from U = 0 to vertex i, uv.y the length of column i from
-	 * V = 0 to vertex j (Gauss–Legendre on |∂P/∂u|, |∂P/∂v| between neighbouring vertices). Done once
-	 * by the constructor; `update()` leaves uv alone.
+	 * of vertex (i, j) is the signed length of its row from U = `uvOriginU` to the vertex, uv.y the length
+	 * of its column from V = 0 to the vertex (Gauss–Legendre on |∂P/∂U|, |∂P/∂V|). A grid with a
+	 * `uvParent` measures both on the parent surface it was cut from, so grids cut from one surface carry
+	 * one continuous print. Done once by the constructor; `update()` leaves uv alone.
 	 */
 	computeArcLengthUVs(): this {
 
@@ -276,61 +278,40 @@ export class PatchGeometry extends BufferGeometry {
 		for ( const grid of this.grids ) {
 
 			const { surface, vertexOffset: o, verticesU: nu, verticesV: nv } = grid;
-			const patches = surface.patches;
-			const cols = surface.cols, rows = surface.rows;
-			let maxU = 0, maxV = 0;
+			const parent = surface.uvParent;
+			const measured = parent?.surface ?? surface;
+			const oU = parent?.offsetU ?? 0, oV = parent?.offsetV ?? 0;
+			let minU = Infinity, maxU = - Infinity, maxV = 0;
 
-			// Along u, row by row.
+			// Along u, row by row, from the origin.
 			for ( let j = 0; j < nv; j ++ ) {
 
-				const k0 = o + j * nu;
-				const r = Math.min( Math.floor( j / sv ), rows - 1 );
-				const v = this._patchUV[ 2 * k0 + 1 ];
-				let s = 0;
-				ua[ 2 * k0 ] = 0;
+				const k0 = o + j * nu, V = oV + j / sv;
+				let s = rowArc( measured, V, measured.uvOriginU, oU );
+				ua[ 2 * k0 ] = s;
 
 				for ( let i = 0; i < nu - 1; i ++ ) {
 
-					const c = Math.floor( i / su );
-					const patch = patches[ r * cols + c ];
-					const a = ( i - c * su ) / su, b = a + 1 / su;
-
-					for ( let g = 0; g < GAUSS_X.length; g ++ ) {
-
-						patch.derivatives( a + ( b - a ) * GAUSS_X[ g ], v, null, _du, _dv );
-						s += ( b - a ) * GAUSS_W[ g ] * _du.length();
-
-					}
-
+					s += rowArc( measured, V, oU + i / su, oU + ( i + 1 ) / su );
 					ua[ 2 * ( k0 + i + 1 ) ] = s;
 
 				}
 
+				minU = Math.min( minU, ua[ 2 * k0 ] );
 				maxU = Math.max( maxU, s );
 
 			}
 
-			// Along v, column by column.
+			// Along v, column by column, from V = 0.
 			for ( let i = 0; i < nu; i ++ ) {
 
-				const c = Math.min( Math.floor( i / su ), cols - 1 );
-				const u = this._patchUV[ 2 * ( o + i ) ];
-				let s = 0;
-				ua[ 2 * ( o + i ) + 1 ] = 0;
+				const U = oU + i / su;
+				let s = columnArc( measured, U, 0, oV );
+				ua[ 2 * ( o + i ) + 1 ] = s;
 
 				for ( let j = 0; j < nv - 1; j ++ ) {
 
-					const r = Math.min( Math.floor( j / sv ), rows - 1 );
-					const patch = patches[ r * cols + c ];
-					const a = ( j - r * sv ) / sv, b = a + 1 / sv;
-
-					for ( let g = 0; g < GAUSS_X.length; g ++ ) {
-
-						patch.derivatives( u, a + ( b - a ) * GAUSS_X[ g ], null, _du, _dv );
-						s += ( b - a ) * GAUSS_W[ g ] * _dv.length();
-
-					}
-
+					s += columnArc( measured, U, oV + j / sv, oV + ( j + 1 ) / sv );
 					ua[ 2 * ( o + ( j + 1 ) * nu + i ) + 1 ] = s;
 
 				}
@@ -339,8 +320,8 @@ export class PatchGeometry extends BufferGeometry {
 
 			}
 
-			grid.uvMax.set( maxU, maxV );
-			maxAllU = Math.max( maxAllU, maxU );
+			grid.uvMax.set( maxU - Math.min( minU, 0 ), maxV );
+			maxAllU = Math.max( maxAllU, grid.uvMax.x );
 			maxAllV = Math.max( maxAllV, maxV );
 
 		}
@@ -482,6 +463,58 @@ export class PatchGeometry extends BufferGeometry {
 		return Uint32Array.from( pairs );
 
 	}
+
+}
+
+/** Signed length of the row at V from U = a to U = b (split at patch boundaries), mm. */
+function rowArc( surface: PatchSurface, V: number, a: number, b: number ): number {
+
+	if ( a === b ) return 0;
+	if ( b < a ) return - rowArc( surface, V, b, a );
+	let s = 0;
+
+	for ( let lo = a; lo < b; ) {
+
+		const hi = Math.min( b, Math.floor( lo ) + 1 );
+
+		for ( let g = 0; g < GAUSS_X.length; g ++ ) {
+
+			surface.derivatives( lo + ( hi - lo ) * GAUSS_X[ g ], V, null, _du, _dv );
+			s += ( hi - lo ) * GAUSS_W[ g ] * _du.length();
+
+		}
+
+		lo = hi;
+
+	}
+
+	return s;
+
+}
+
+/** Signed length of the column at U from V = a to V = b, mm. */
+function columnArc( surface: PatchSurface, U: number, a: number, b: number ): number {
+
+	if ( a === b ) return 0;
+	if ( b < a ) return - columnArc( surface, U, b, a );
+	let s = 0;
+
+	for ( let lo = a; lo < b; ) {
+
+		const hi = Math.min( b, Math.floor( lo ) + 1 );
+
+		for ( let g = 0; g < GAUSS_X.length; g ++ ) {
+
+			surface.derivatives( U, lo + ( hi - lo ) * GAUSS_X[ g ], null, _du, _dv );
+			s += ( hi - lo ) * GAUSS_W[ g ] * _dv.length();
+
+		}
+
+		lo = hi;
+
+	}
+
+	return s;
 
 }
 

@@ -13,6 +13,20 @@ export interface PatchSurfaceOptions {
 	closedU?: boolean;
 	/** The v = rows edge is the v = 0 edge. Default false. */
 	closedV?: boolean;
+	/** The U where uv.x (arc length along the rows) is 0, e.g. a garment's centre front. Default 0. */
+	uvOriginU?: number;
+	/**
+	 * A grid cut out of a larger surface measures its uv on that surface (rows from the parent's
+	 * `uvOriginU`, columns from its V = 0), so the print runs on across the cuts. `offsetU`, `offsetV`:
+	 * where this grid's (0, 0) is in the parent's parameters (this grid's patches are the parent's there).
+	 */
+	uvParent?: UVParent;
+}
+
+export interface UVParent {
+	surface: PatchSurface;
+	offsetU: number;
+	offsetV: number;
 }
 
 export interface ControlNetOptions {
@@ -21,6 +35,8 @@ export interface ControlNetOptions {
 	cols: number;
 	closedU?: boolean;
 	closedV?: boolean;
+	uvOriginU?: number;
+	uvParent?: UVParent;
 }
 
 /**
@@ -41,6 +57,9 @@ export class PatchSurface {
 	readonly cols: number;
 	readonly closedU: boolean;
 	readonly closedV: boolean;
+	/** See PatchSurfaceOptions. */
+	readonly uvOriginU: number;
+	readonly uvParent: UVParent | null;
 
 	/** rows × cols patches, row-major. */
 	readonly patches: BezierPatch[];
@@ -62,6 +81,8 @@ export class PatchSurface {
 			cols = patches.length / rows,
 			closedU = false,
 			closedV = false,
+			uvOriginU = 0,
+			uvParent = null,
 		} = options;
 
 		if ( ! Number.isInteger( rows ) || ! Number.isInteger( cols ) || rows < 1 || cols < 1 || rows * cols !== patches.length ) {
@@ -75,6 +96,8 @@ export class PatchSurface {
 		this.cols = cols;
 		this.closedU = closedU;
 		this.closedV = closedV;
+		this.uvOriginU = uvOriginU;
+		this.uvParent = uvParent;
 		this.patches = patches;
 
 		const seen = new Map<Vector3, number>();
@@ -115,7 +138,7 @@ export class PatchSurface {
 	 */
 	static fromControlNet( net: Vector3[], options: ControlNetOptions ): PatchSurface {
 
-		const { rows, cols, closedU = false, closedV = false } = options;
+		const { rows, cols, closedU = false, closedV = false, uvOriginU, uvParent } = options;
 		const width = 3 * cols + ( closedU ? 0 : 1 );
 		const height = 3 * rows + ( closedV ? 0 : 1 );
 
@@ -147,7 +170,7 @@ export class PatchSurface {
 
 		}
 
-		return new PatchSurface( patches, { name: options.name, rows, cols, closedU, closedV } );
+		return new PatchSurface( patches, { name: options.name, rows, cols, closedU, closedV, uvOriginU, uvParent } );
 
 	}
 

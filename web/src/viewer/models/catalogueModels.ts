@@ -22,14 +22,14 @@ export interface CatalogueModel {
 
 /**
  * Quads per patch along u and v: enough for smooth silhouettes and flex, ~30–60k triangles (swatch 4
- * patches: 4.6k; drape 96: 36.9k; sleeve 32: 32.8k; mannequin 110: 43.1k). The mannequin's grids meet
+ * patches: 4.6k; drape 96: 36.9k; sleeve 32: 32.8k; mannequin 130: 43.9k). The mannequin's grids meet
  * u edge to v edge at the armholes, so its segments are equal in u and v.
  */
 const SEGMENTS: Record<ModelName, { segmentsU: number; segmentsV: number }> = {
 	swatch: { segmentsU: 24, segmentsV: 24 },
 	drape: { segmentsU: 12, segmentsV: 16 },
 	sleeve: { segmentsU: 32, segmentsV: 16 },
-	mannequin: { segmentsU: 14, segmentsV: 14 },
+	mannequin: { segmentsU: 13, segmentsV: 13 },
 };
 
 function patchesFor( name: ModelName ): PatchModel {

@@ -34,10 +34,16 @@ const SECTIONS: Section[] = [
 	{ y: 630, a: 0, front: 0, back: 0, square: 0, z: - 10 }, // centre of its cap
 ];
 
-/** Patches around the torso; the armholes are the side columns (centred on ±x) of this patch row. */
-const AROUND = 8;
+/**
+ * The torso's column boundaries around, as angles (× π) from the centre front toward +x: the seam at the
+ * centre back, the centre front a boundary (the print's origin), and one 45° column centred on each side
+ * for the armholes of this patch row.
+ */
+const COLUMNS = [ - 1, - 13 / 16, - 5 / 8, - 3 / 8, - 3 / 16, 0, 3 / 16, 3 / 8, 5 / 8, 13 / 16, 1 ];
+const AROUND = COLUMNS.length - 1;
+const FRONT = COLUMNS.indexOf( 0 );
 const ARMHOLE_ROW = 6;
-const RIGHT_ARMHOLE = 5, LEFT_ARMHOLE = 1;
+const LEFT_ARMHOLE = COLUMNS.indexOf( - 5 / 8 ), RIGHT_ARMHOLE = COLUMNS.indexOf( 3 / 8 );
 
 /**
  * The upper arm, from just under the shoulder to above the elbow: the ring centre's offset from the
@@ -61,16 +67,18 @@ const ARM = {
  * A dress form: torso from the hip line to a neck stub, sloped shoulders and both upper arms cut off
  * above the elbow, front facing +z, y up, sizes in mm (`SECTIONS`), centred on the origin.
  *
- * Six grids (a PatchModel), because one grid cannot make a torso with arms. The torso is one C¹ control
- * net (8 patches around × 10 up, Hermite interpolation of the sections) cut into four grids that share
- * its points: base and hip → armpits, the front and the back between the armholes, shoulders → neck cap. The two
+ * Seven grids (a PatchModel), because one grid cannot make a torso with arms. The torso is one C¹ control
+ * net (10 patches around × 10 up, Hermite interpolation of the sections) cut into five grids that share
+ * its points: base and hip → armpits; the front, the right back and the left back between the armholes
+ * (the back in two, at the seam); shoulders → neck cap. All five measure their uv on the uncut torso,
+ * from the centre front, so the print runs straight down the centre front and on across the cuts. The two
  * armhole patches are left out, and each arm is a closed grid whose first ring of control points *is*
  * that hole's boundary (the same `Vector3`s), so arm and torso cannot part. Out of the armhole the arm's
  * second ring continues the torso across the hole's edge (G¹ along the shoulder and the sides; nearly a
  * crease at the armpit, where a body folds), then the arm's own rings follow its axis to a rounded cut.
  *
- * Every grid has u around (seam behind) and v up the torso or down the arm, normals outward; at the
- * front u → +x, v → +y, normal +z as on the flat swatch. Joined grids must be tessellated with equal
+ * Every grid has u around (seam at the centre back, and under each arm) and v up the torso or down the
+ * arm, normals outward; at the front u → +x, v → +y, normal +z as on the flat swatch. Joined grids must be tessellated with equal
  * segments in u and v (edges of the armhole run along u on one side and v on the other).
  */
 export function mannequin( options: MannequinOptions = {} ): PatchModel {
@@ -84,8 +92,10 @@ export function mannequin( options: MannequinOptions = {} ): PatchModel {
 	const net = weldCoincident( hermiteNet( rows, AROUND, ( s, t, target ) => {
 
 		interpolateSection( t * rows, section );
-		// φ = 0 at the front; the column boundaries sit at π/8 + kπ/4, so a column is centred on each side.
-		const phi = - 7 * Math.PI / 8 + ringAngle( s, AROUND );
+		// φ = 0 at the front, growing toward +x; linear between the columns' boundaries (the Hermite
+		// derivative there is the mean of both sides'), continued periodically past the seam.
+		const turns = Math.floor( s ), f = ( s - turns ) * AROUND, k = Math.min( Math.floor( f ), AROUND - 1 );
+		const phi = Math.PI * ( COLUMNS[ k ] + ( f - k ) * ( COLUMNS[ k + 1 ] - COLUMNS[ k ] ) + 2 * turns );
 		const q = section.square;
 		const depth = 0.5 * ( section.front + section.back ) + 0.5 * ( section.front - section.back ) * Math.cos( phi );
 		// A rounded rectangle: the sin 3φ, cos 3φ terms flatten the front, back and sides, keep the extremes.
@@ -106,17 +116,25 @@ export function mannequin( options: MannequinOptions = {} ): PatchModel {
 
 	};
 
-	const r0 = 3 * ARMHOLE_ROW, r1 = r0 + 3;
-	const below = net.slice( 0, ( r0 + 1 ) * width );
-	const above = net.slice( r1 * width );
-	const front = slice( r0, r1, 3 * ( LEFT_ARMHOLE + 1 ), 3 * RIGHT_ARMHOLE );
-	const back = slice( r0, r1, 3 * ( RIGHT_ARMHOLE + 1 ), 3 * ( LEFT_ARMHOLE + AROUND ) );
+	// The uncut torso: not drawn, but every torso grid measures its uv on it.
+	const torso = PatchSurface.fromControlNet( net, { name, rows, cols: AROUND, closedU: true, uvOriginU: FRONT } );
+	const cut = ( label: string, row0: number, row1: number, col0: number, col1: number ) => {
+
+		const closed = col0 === 0 && col1 === AROUND;
+		const points = closed ? net.slice( 3 * row0 * width, ( 3 * row1 + 1 ) * width ) : slice( 3 * row0, 3 * row1, 3 * col0, 3 * col1 );
+		return PatchSurface.fromControlNet( points, {
+			name: `${ name }: ${ label }`, rows: row1 - row0, cols: col1 - col0, closedU: closed,
+			uvParent: { surface: torso, offsetU: col0, offsetV: row0 },
+		} );
+
+	};
 
 	const surfaces = [
-		PatchSurface.fromControlNet( below, { name: `${ name }: base to armpits`, rows: ARMHOLE_ROW, cols: AROUND, closedU: true } ),
-		PatchSurface.fromControlNet( front, { name: `${ name }: front between the arms`, rows: 1, cols: RIGHT_ARMHOLE - LEFT_ARMHOLE - 1 } ),
-		PatchSurface.fromControlNet( back, { name: `${ name }: back between the arms`, rows: 1, cols: AROUND - ( RIGHT_ARMHOLE - LEFT_ARMHOLE ) - 1 } ),
-		PatchSurface.fromControlNet( above, { name: `${ name }: shoulders and neck`, rows: rows - ARMHOLE_ROW - 1, cols: AROUND, closedU: true } ),
+		cut( 'base to armpits', 0, ARMHOLE_ROW, 0, AROUND ),
+		cut( 'front between the arms', ARMHOLE_ROW, ARMHOLE_ROW + 1, LEFT_ARMHOLE + 1, RIGHT_ARMHOLE ),
+		cut( 'back, right of the seam', ARMHOLE_ROW, ARMHOLE_ROW + 1, RIGHT_ARMHOLE + 1, AROUND ),
+		cut( 'back, left of the seam', ARMHOLE_ROW, ARMHOLE_ROW + 1, 0, LEFT_ARMHOLE ),
+		cut( 'shoulders and neck', ARMHOLE_ROW + 1, rows, 0, AROUND ),
 		arm( at, RIGHT_ARMHOLE, 1, `${ name }: right arm` ),
 		arm( at, LEFT_ARMHOLE, - 1, `${ name }: left arm` ),
 	];
@@ -171,6 +189,10 @@ function arm( at: ( row: number, col: number ) => Vector3, col: number, side: nu
 	add( at( r1 - 1, c0 ), [ at( r1 - 1, c0 - 1 ) ], [ ws ] );
 	add( at( r1 - 2, c0 ), [ at( r1 - 2, c0 - 1 ) ], [ ws ] );
 
+	// Start both arms' rings at the armpit's back corner, so each arm's seam runs down its inside back,
+	// where a sleeve's seam is (the right arm's hole starts at its front corner: turn it one edge on).
+	if ( side > 0 ) for ( const list of [ ring, across, weight ] as unknown[][] ) list.push( ...list.splice( 0, 3 ) );
+
 	// Second ring: P + w (P − Q), the torso's handle across the edge mirrored (a corner takes the mean).
 	const second = ring.map( ( p, k ) => {
 
@@ -196,9 +218,9 @@ function arm( at: ( row: number, col: number ) => Vector3, col: number, side: nu
 		const T = 3 * t, k = Math.min( Math.max( Math.floor( T ), 0 ), 2 ), f = T - k;
 		const d = along[ k ] + f * ( along[ k + 1 ] - along[ k ] );
 		const r = radii[ k ] + f * ( radii[ k + 1 ] - radii[ k ] );
-		// Ring angle from the outside toward the front; node 0 of the ring sits at the armpit's front corner
-		// on the right arm (at its back corner on the left), like the hole's first point.
-		const psi = side > 0 ? 0.75 * Math.PI + ringAngle( s, 4 ) : 1.25 * Math.PI - ringAngle( s, 4 );
+		// Ring angle from the outside toward the front; node 0 of the ring sits at the armpit's back corner,
+		// like the hole's first point, and runs the hole's way round.
+		const psi = 1.25 * Math.PI + side * ringAngle( s, 4 );
 		target.copy( start ).addScaledVector( down, d )
 			.addScaledVector( out, r * Math.cos( psi ) ).addScaledVector( forward, r * Math.sin( psi ) );
 
@@ -209,11 +231,14 @@ function arm( at: ( row: number, col: number ) => Vector3, col: number, side: nu
 	const third = tube.slice( 0, 12 ).map( ( p, k ) => {
 
 		const handle = new Vector3().subVectors( tube[ 12 + k ], p );
-		const outside = 0.5 * ( 1 + Math.cos( side > 0 ? ( 3 / 4 + k / 6 ) * Math.PI : ( 5 / 4 - k / 6 ) * Math.PI ) );
+		const outside = 0.5 * ( 1 + Math.cos( ( 5 / 4 + side * k / 6 ) * Math.PI ) );
 		return p.clone().addScaledVector( handle, - ( 0.15 + 0.85 * outside ) );
 
 	} );
 
-	return PatchSurface.fromControlNet( [ ...ring, ...second, ...third, ...tube ], { name, rows: 4, cols: 4, closedU: true } );
+	// The print's origin: the arm's front, halfway between the ring nodes on either side of ψ = 90°.
+	return PatchSurface.fromControlNet( [ ...ring, ...second, ...third, ...tube ], {
+		name, rows: 4, cols: 4, closedU: true, uvOriginU: side > 0 ? 2.5 : 1.5,
+	} );
 
 }
