@@ -78,8 +78,9 @@ const ARM = {
  * crease at the armpit, where a body folds), then the arm's own rings follow its axis to a rounded cut.
  *
  * Every grid has u around (seam at the centre back, and under each arm) and v up the torso or down the
- * arm, normals outward; at the front u → +x, v → +y, normal +z as on the flat swatch. Joined grids must be tessellated with equal
- * segments in u and v (edges of the armhole run along u on one side and v on the other).
+ * arm, normals outward; at the front u → +x, v → +y, normal +z as on the flat swatch. Joined grids must
+ * be tessellated with equal segments in u and v (the armhole's edges run along u on one side, v on the
+ * other).
  */
 export function mannequin( options: MannequinOptions = {} ): PatchModel {
 
@@ -140,8 +141,9 @@ export function mannequin( options: MannequinOptions = {} ): PatchModel {
 	];
 
 	const model = new PatchModel( surfaces, { name } );
+	// Centred on the origin: every point moves once, the uncut torso's own (the armholes' insides) too.
 	const centre = model.computeBoundingBox( new Box3() ).getCenter( new Vector3() );
-	for ( const p of model.controlPoints ) p.sub( centre );
+	for ( const p of new Set( [ ...model.controlPoints, ...torso.controlPoints ] ) ) p.sub( centre );
 	return model;
 
 }
