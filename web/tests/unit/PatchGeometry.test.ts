@@ -3,8 +3,10 @@ import { describe, expect, it } from 'vitest';
 
 import { BezierPatch } from '../../src/viewer/geometry/BezierPatch.js';
 import { PatchGeometry } from '../../src/viewer/geometry/PatchGeometry.js';
+import { PatchModel } from '../../src/viewer/geometry/PatchModel.js';
 import { PatchSurface } from '../../src/viewer/geometry/PatchSurface.js';
 import { drape } from '../../src/viewer/models/drape.js';
+import { Flex } from '../../src/viewer/models/Flex.js';
 import { flatSwatch } from '../../src/viewer/models/flatSwatch.js';
 import { mannequin } from '../../src/viewer/models/mannequin.js';
 import { sleeve } from '../../src/viewer/models/sleeve.js';
@@ -379,6 +381,83 @@ describe( 'PatchGeometry seams', () => {
 			expect( uv.getY( last ) ).toBeCloseTo( uv.getY( first ), 3 );
 
 		}
+
+	} );
+
+} );
+
+describe( 'PatchGeometry of several grids (PatchModel)', () => {
+
+	/** Two flat 100 mm squares side by side; the second's v = 0 edge is the first's u = 1 edge, reversed. */
+	function twoGrids(): PatchModel {
+
+		const a: Vector3[] = [];
+		for ( let j = 0; j < 4; j ++ ) for ( let i = 0; i < 4; i ++ ) a.push( new Vector3( 100 * i / 3, 100 * j / 3, 0 ) );
+		const b: Vector3[] = [];
+		for ( let j = 0; j < 4; j ++ ) {
+
+			for ( let i = 0; i < 4; i ++ ) {
+
+				// B(u, v) = (100 + 100 v, 100 (1 − u)): ∂u × ∂v = +z. Its v = 0 row is A's u = 1 column, top down.
+				b.push( j === 0 ? a[ 4 * ( 3 - i ) + 3 ] : new Vector3( 100 + 100 * j / 3, 100 * ( 1 - i / 3 ), 0 ) );
+
+			}
+
+		}
+
+		return new PatchModel( [ new PatchSurface( [ new BezierPatch( a ) ], { name: 'a' } ), new PatchSurface( [ new BezierPatch( b ) ], { name: 'b' } ) ] );
+
+	}
+
+	it( 'lists shared control points once and tessellates every grid into one geometry', () => {
+
+		const model = twoGrids();
+		expect( model.controlPoints.length ).toBe( 16 + 16 - 4 );
+		expect( model.patchCount ).toBe( 2 );
+		const geometry = new PatchGeometry( model, { segmentsU: 4, segmentsV: 4 } );
+		expect( geometry.name ).toBe( 'a' );
+		expect( geometry.grids.map( ( g ) => g.vertexOffset ) ).toEqual( [ 0, 25 ] );
+		expect( attr( geometry, 'position' ).count ).toBe( 50 );
+		expect( geometry.getIndex()!.count ).toBe( 2 * 6 * 16 );
+		// The shared edge: 5 vertices of b, each paired with a's vertex at the same point.
+		expect( geometry.seams.length ).toBe( 2 * 5 );
+		for ( let s = 0; s < geometry.seams.length; s += 2 ) {
+
+			expect( geometry.seams[ s ] ).toBeGreaterThanOrEqual( 25 );
+			expect( geometry.seams[ s + 1 ] ).toBeLessThan( 25 );
+
+		}
+
+		// Each grid keeps its own uv, in mm.
+		expect( geometry.grids[ 1 ].uvMax.x ).toBeCloseTo( 100, 3 );
+		expect( geometry.uvMax.y ).toBeCloseTo( 100, 3 );
+
+	} );
+
+	it( 'keeps the seam closed through a flex of both grids: one position, one normal either side', () => {
+
+		const model = twoGrids();
+		const geometry = new PatchGeometry( model, { segmentsU: 4, segmentsV: 4 } );
+		const flex = new Flex( model, { amplitudeMm: 10, wavelengthMm: 90, direction: new Vector3( 1, 0.3, 0 ) } );
+		const pos = attr( geometry, 'position' ), nor = attr( geometry, 'normal' ), tan = attr( geometry, 'tangent' );
+		const a = new Vector3(), b = new Vector3();
+		flex.update( 0.8 );
+		geometry.update();
+		let lifted = 0;
+
+		for ( let s = 0; s < geometry.seams.length; s += 2 ) {
+
+			const to = geometry.seams[ s ], from = geometry.seams[ s + 1 ];
+			// The two patches evaluate the shared edge at the same points (same control points, reversed).
+			expect( geometry.evaluateVertex( to, a ).distanceTo( geometry.evaluateVertex( from, b ) ) ).toBeLessThan( 1e-9 );
+			expect( vec3( pos, to ).equals( vec3( pos, from ) ) ).toBe( true );
+			expect( vec3( nor, to ).distanceTo( vec3( nor, from ) ) ).toBeLessThan( 1e-6 );
+			expect( Math.abs( vec3( nor, to ).dot( vec3( tan, to ) ) ) ).toBeLessThan( 1e-6 );
+			lifted = Math.max( lifted, Math.abs( pos.getZ( to ) ) );
+
+		}
+
+		expect( lifted ).toBeGreaterThan( 1 );
 
 	} );
 
