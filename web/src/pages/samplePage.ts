@@ -24,6 +24,7 @@ import { similarStrips } from '../sample/similarStrips.js';
 import type { CaptureLight, FullSample } from '../sample/types.js';
 
 import { GestureHints } from '../viewer/controls/GestureHints.js';
+import { ScaleBar } from '../viewer/ScaleBar.js';
 import { tiltSlantFromDirection } from '../viewer/controls/lightDirection.js';
 import { MapLoadError } from '../viewer/loading/textures.js';
 import { fetchMapLevel, loadSampleMaps } from '../viewer/loading/progressive.js';
@@ -240,6 +241,8 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 	} );
 	viewer.addEventListener( 'contextlost', () => fail( 'The graphics context was lost (the GPU was reset). Reload the page.' ) );
 	const hints = new GestureHints( section );
+	const scaleBar = new ScaleBar( section, viewer );
+	viewer.afterRender = () => scaleBar.update();
 	let readout: ReturnType<typeof setInterval> | undefined;
 	if ( showStats ) {
 
@@ -260,6 +263,7 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 
 		clearInterval( readout );
 		hints.dispose();
+		scaleBar.dispose();
 		viewer.dispose();
 
 	}, { once: true } );

@@ -7,6 +7,7 @@ import { placeCamera } from './controls/cameraOrbit.js';
 import { ViewControls, type Pose } from './controls/ViewControls.js';
 import { clampLightSlant } from './controls/lightArcball.js';
 import { FrameStats } from './FrameStats.js';
+import { framingDistance, mmPerCssPixel, oneToOneDistance, zoomLimits } from './framing.js';
 import { LightRig } from './lights/LightRig.js';
 import { createCatalogueModel, type CatalogueModel, type ModelName } from './models/catalogueModels.js';
 import { Flex } from './models/Flex.js';
@@ -31,8 +32,9 @@ export interface ViewerOptions {
 	 */
 	pose?: Pose;
 	/**
-	 * Anisotropic filtering of the maps (sharp cloth at grazing angles). Default 8 on a GPU and 1 on
-	 * a software renderer (SwiftShader, llvmpipe), where 8× doubles the time of every frame.
+	 * Anisotropic filtering of the maps (sharp cloth at grazing angles). Default the GPU's most
+	 * (`getMaxAnisotropy()`) and 1 on a software renderer (SwiftShader, llvmpipe), where 8× doubles
+	 * the time of every frame.
 	 */
 	anisotropy?: number;
 	/** The light may go behind the fabric (slant above 89°). Default false. */
@@ -78,7 +80,6 @@ interface ModelEntry {
 const FIELD_OF_VIEW = 35;
 /** The frame loop's own numbers, kept in a typed array: stores there never allocate. */
 const LAST_CHANGE = 0;
-const DEG = Math.PI / 180;
 /** How long the view must rest before 'change' reports it (so a drag writes the URL once, at the end). */
 const SETTLE_MS = 300;
 
@@ -113,6 +114,14 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 	private mapsShown = false;
 	private readonly anisotropy: number;
 	private readonly repeatMm = new Vector2( 100, 100 );
+	/** One texel of the full-resolution map, mm (0: not known); the canvas's height, CSS pixels. */
+	private texelMm = 0;
+	private viewHeightCss = 1;
+	/** The pose is this viewer's own (not shared with others: then the default framing may follow the maps). */
+	private readonly ownPose: boolean;
+
+	/** Called after every frame drawn (an overlay following the camera: the scale bar); must not allocate. */
+	afterRender: ( () => void ) | null = null;
 
 	private needsRender = true;
 	/** The camera pose last placed (azimuth, elevation, distance); NaN: never. */
@@ -153,8 +162,8 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		}
 
 		this.renderer.outputColorSpace = SRGBColorSpace;
-		this.anisotropy = Math.min( options.anisotropy ?? ( isSoftwareRenderer( context ) ? 1 : 8 ),
-			this.renderer.capabilities.getMaxAnisotropy() );
+		const maxAnisotropy = this.renderer.capabilities.getMaxAnisotropy();
+		this.anisotropy = Math.min( options.anisotropy ?? ( isSoftwareRenderer( context ) ? 1 : maxAnisotropy ), maxAnisotropy );
 		this.renderer.setPixelRatio( Math.min( window.devicePixelRatio || 1, options.maxPixelRatio ?? 2 ) );
 		this.canvas.addEventListener( 'webglcontextlost', this.onContextLost );
 		container.append( this.canvas );
@@ -167,6 +176,7 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		this.textures = { albedo: placeholderTexture( [ 255, 255, 255, 255 ], SRGBColorSpace ),
 			normal: placeholderTexture( [ 128, 128, 255, 0 ], NoColorSpace ) };
 		this.bindMaps();
+		this.ownPose = ! options.pose;
 		this.state = { ...defaultViewState(), ...options.state };
 		this.current = this.modelEntry( this.state.model );
 		this.modelGroup.add( this.current.mesh );
@@ -183,6 +193,7 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 			maxLightSlant: maxSlantFor( options.backLighting ?? false ),
 		} );
 		this.controls.addEventListener( 'change', this.onControlsChange );
+		this.updateZoomLimits();
 		this.applyState( this.state );
 
 		this.resizeObserver = new ResizeObserver( () => this.resize() );
@@ -202,9 +213,7 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 	getState(): ViewState {
 
 		const { camera, rotation, light } = this.pose;
-		const framing = this.defaultDistance( this.current );
-		const isDefaultCamera = Math.abs( camera.azimuth ) < 1e-6 && Math.abs( camera.elevation ) < 1e-6 &&
-			Math.abs( camera.distance - framing ) < 1e-3;
+		const isDefaultCamera = this.isDefaultCamera();
 		return {
 			...this.state,
 			tilt: light.tilt,
@@ -215,6 +224,36 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 			spin: this.controls.spin,
 			inertia: this.controls.inertia,
 		};
+
+	}
+
+	/** Whether the camera is at the default view of the current model. */
+	private isDefaultCamera(): boolean {
+
+		const camera = this.pose.camera;
+		return Math.abs( camera.azimuth ) < 1e-6 && Math.abs( camera.elevation ) < 1e-6 &&
+			Math.abs( camera.distance - this.defaultDistance( this.current ) ) < 1e-3;
+
+	}
+
+	/**
+	 * The size of one texel of the full-resolution map, mm: the flat swatch's default camera shows it
+	 * as about one CSS pixel, and the closest zoom is a few texels across (`framing.ts`).
+	 */
+	setTexelSize( texelMm: number ): void {
+
+		const wasDefault = this.isDefaultCamera();
+		this.texelMm = texelMm > 0 && Number.isFinite( texelMm ) ? texelMm : 0;
+		this.updateZoomLimits();
+		if ( wasDefault ) this.setCamera( null );
+		this.invalidate();
+
+	}
+
+	/** mm per CSS pixel at the model's centre (the origin) as the camera now stands: the scale bar's scale. */
+	mmPerPixel(): number {
+
+		return mmPerCssPixel( this.pose.camera.distance, this.viewHeightCss, this.camera.fov );
 
 	}
 
@@ -421,6 +460,7 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 
 		this.applyPose();
 		this.renderer.render( this.scene, this.camera );
+		this.afterRender?.();
 		this.frameStats.record( time );
 
 		if ( ! this.firstFrameDrawn ) {
@@ -467,6 +507,7 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 			placed[ 1 ] = camera.elevation;
 			placed[ 2 ] = camera.distance;
 			placeCamera( this.camera, camera );
+			this.fitMarker( camera.distance );
 
 		}
 
@@ -514,23 +555,58 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		this.current = this.modelEntry( name );
 		this.modelGroup.add( this.current.mesh );
 		this.fitModel();
+		this.updateZoomLimits();
+
+	}
+
+	/** The camera's zoom range for the model and the map (`framing.ts`). */
+	private updateZoomLimits(): void {
+
+		const { min, max } = zoomLimits( this.texelMm, FIELD_OF_VIEW, this.current.model.radiusMm );
+		this.controls.minDistance = min;
+		this.controls.maxDistance = max;
+		this.camera.near = Math.min( 5, 0.25 * min );
+		this.camera.updateProjectionMatrix();
+
+	}
+
+	/**
+	 * A directional light's marker sits at 1.3 × the model's radius, or half the camera's distance
+	 * when the camera is closer than that (zoomed onto the fabric), shrunk in proportion so it stays
+	 * in front of the camera at the same size on screen. No allocation.
+	 */
+	private fitMarker( cameraDistance: number ): void {
+
+		const full = 1.3 * this.current.model.radiusMm;
+		const distance = Math.min( full, 0.5 * cameraDistance );
+		if ( distance === this.lights.markerDistance ) return;
+		this.lights.markerDistance = distance;
+		this.lights.marker.scale.setScalar( distance / full );
+		this.lightsDirty = true;
 
 	}
 
 	/** Light marker and depth range for the current model's size. */
 	private fitModel(): void {
 
-		this.lights.markerDistance = 1.3 * this.current.model.radiusMm;
+		this.fitMarker( this.pose ? this.pose.camera.distance : Infinity );
 		this.lightsDirty = true;
 		this.camera.far = 50 * this.current.model.radiusMm;
 		this.camera.updateProjectionMatrix();
 
 	}
 
-	/** The camera distance that frames the model at the default view. */
+	/**
+	 * The camera distance of the default view: the flat swatch with its texels about 1:1 on screen (one
+	 * texel of the full-resolution map ≈ one CSS pixel at the canvas's height, `oneToOneDistance`), but
+	 * never farther than framing the whole swatch (a coarse capture would only shrink in the view); every
+	 * other model, and viewers sharing a pose (the compare page), framed whole.
+	 */
 	private defaultDistance( entry: ModelEntry ): number {
 
-		return 1.08 * entry.model.radiusMm / Math.sin( 0.5 * FIELD_OF_VIEW * DEG );
+		const framing = framingDistance( entry.model.radiusMm, FIELD_OF_VIEW );
+		if ( entry.model.name !== 'swatch' || ! this.ownPose || this.texelMm <= 0 ) return framing;
+		return Math.min( framing, oneToOneDistance( this.texelMm, this.viewHeightCss, FIELD_OF_VIEW ) );
 
 	}
 
@@ -539,7 +615,7 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 
 		if ( ! this.lights.marker.visible ) return false;
 		const centre = scratchVector.copy( this.lights.marker.position ).project( this.camera );
-		const edge = scratchEdge.copy( this.lights.marker.position ).addScaledVector( this.camera.up, 9 ).project( this.camera );
+		const edge = scratchEdge.copy( this.lights.marker.position ).addScaledVector( this.camera.up, 9 * this.lights.marker.scale.x ).project( this.camera );
 		const radius = Math.max( Math.hypot( edge.x - centre.x, edge.y - centre.y ), 0.04 ); // a finger-sized minimum
 		return centre.z < 1 && Math.hypot( x - centre.x, y - centre.y ) <= 1.5 * radius;
 
@@ -550,6 +626,9 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 	private resize(): void {
 
 		const width = Math.max( 1, this.container.clientWidth ), height = Math.max( 1, this.container.clientHeight );
+		const wasDefault = this.isDefaultCamera();
+		this.viewHeightCss = height;
+		if ( wasDefault ) this.setCamera( null );
 		this.renderer.setSize( width, height, false );
 		this.camera.aspect = width / height;
 		this.camera.updateProjectionMatrix();

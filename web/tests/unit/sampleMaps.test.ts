@@ -29,7 +29,19 @@ describe( 'planMaps', () => {
 			levels: { albedo: [ '/a256.png', '/a512.png', '/a.png' ], normal: [ '/n256.png', '/n.png' ] },
 			repeatMm: { x: 4.8, y: 3.2 },
 			source: 'tile',
+			texelMm: null,
 		} );
+
+	} );
+
+	it( 'knows the full-resolution texel in mm from the map\'s width (for the 1:1 default camera)', () => {
+
+		const record = sample( { 'web/albedo': '/wa.png', 'web/normal': '/wn.png', 'tile/albedo': '/a.png', 'tile/normal': '/n.png' }, { x_mm: 4.8, y_mm: 3.2 } );
+		record.files[ 'tile/albedo' ].width = 96;
+		record.files[ 'web/albedo' ].width = 1024;
+		expect( planMaps( record )?.texelMm ).toBeCloseTo( 0.05 );
+		record.repeat = null;
+		expect( planMaps( record )?.texelMm ).toBeCloseTo( 51.2 / 1024 );
 
 	} );
 

@@ -3,17 +3,17 @@
 
 import type { Viewer } from '../Viewer.js';
 import { planMaps, type MapPlan, type SampleRecord } from './sampleMaps.js';
-import { fetchBitmap, mapTexture } from './textures.js';
+import { fetchMap, mapTexture, type MapImage } from './textures.js';
 
 export type MapsPhase = 'preview' | 'ready';
 
 /** Albedo and normal at one level of the plan (0: the smallest; past the end: full resolution). */
-export function fetchMapLevel( plan: MapPlan, level: number, signal?: AbortSignal ): Promise<[ ImageBitmap, ImageBitmap ]> {
+export function fetchMapLevel( plan: MapPlan, level: number, signal?: AbortSignal ): Promise<[ MapImage, MapImage ]> {
 
 	const { albedo, normal } = plan.levels;
 	const pair = Promise.all( [
-		fetchBitmap( albedo[ Math.min( level, albedo.length - 1 ) ], 'albedo map', signal ),
-		fetchBitmap( normal[ Math.min( level, normal.length - 1 ) ], 'normal map', signal ),
+		fetchMap( albedo[ Math.min( level, albedo.length - 1 ) ], 'albedo', 'albedo map', signal ),
+		fetchMap( normal[ Math.min( level, normal.length - 1 ) ], 'normal', 'normal map', signal ),
 	] );
 	// Whichever half arrived is freed when the other fails.
 	pair.catch( () => undefined );
@@ -28,10 +28,10 @@ export function fetchMapLevel( plan: MapPlan, level: number, signal?: AbortSigna
  */
 export async function loadSampleMaps(
 	viewer: Viewer, plan: MapPlan, onPhase: ( phase: MapsPhase ) => void,
-	options: { first?: Promise<[ ImageBitmap, ImageBitmap ]>; signal?: AbortSignal } = {},
+	options: { first?: Promise<[ MapImage, MapImage ]>; signal?: AbortSignal } = {},
 ): Promise<void> {
 
-	const show = async ( maps: Promise<[ ImageBitmap, ImageBitmap ]> ): Promise<void> => {
+	const show = async ( maps: Promise<[ MapImage, MapImage ]> ): Promise<void> => {
 
 		const [ albedo, normal ] = await maps;
 		if ( options.signal?.aborted ) {
@@ -47,6 +47,8 @@ export async function loadSampleMaps(
 
 	};
 
+	// The default camera shows the full-resolution map's texels 1:1, from the first (smaller) level on.
+	if ( plan.texelMm ) viewer.setTexelSize( plan.texelMm );
 	const last = Math.max( plan.levels.albedo.length, plan.levels.normal.length ) - 1;
 	await show( options.first ?? fetchMapLevel( plan, 0, options.signal ) );
 	onPhase( 'preview' );
@@ -55,4 +57,4 @@ export async function loadSampleMaps(
 
 }
 
-export { planMaps, type MapPlan, type SampleRecord };
+export { planMaps, type MapImage, type MapPlan, type SampleRecord };

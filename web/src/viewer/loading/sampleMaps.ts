@@ -38,6 +38,14 @@ export interface MapPlan {
 	repeatMm: { x: number; y: number };
 	/** 'tile' when the sample's seamless repeat tile is used, 'whole' for the whole capture. */
 	source: 'tile' | 'whole';
+	/** One texel of the full-resolution map, mm (the repeat's width over the map's width); null when unknown. */
+	texelMm: number | null;
+}
+
+function texelMm( link: FileLink | undefined, repeatXMm: number ): number | null {
+
+	return link?.width ? repeatXMm / link.width : null;
+
 }
 
 /** Used when a sample does not know its physical size (then its scale is a guess). */
@@ -73,16 +81,19 @@ export function planMaps( sample: SampleRecord ): MapPlan | null {
 			levels: { albedo: levelsOf( sample.files, 'tile/albedo' ), normal: levelsOf( sample.files, 'tile/normal' ) },
 			repeatMm: { x: repeat.x_mm, y: repeat.y_mm },
 			source: 'tile',
+			texelMm: texelMm( sample.files[ 'tile/albedo' ], repeat.x_mm ),
 		};
 
 	}
 
 	const albedo = levelsOf( sample.files, 'web/albedo' ), normal = levelsOf( sample.files, 'web/normal' );
 	if ( albedo.length === 0 || normal.length === 0 ) return null;
+	const widthMm = sample.physical.width_mm ?? FALLBACK_SIZE_MM;
 	return {
 		levels: { albedo, normal },
-		repeatMm: { x: sample.physical.width_mm ?? FALLBACK_SIZE_MM, y: sample.physical.height_mm ?? FALLBACK_SIZE_MM },
+		repeatMm: { x: widthMm, y: sample.physical.height_mm ?? FALLBACK_SIZE_MM },
 		source: 'whole',
+		texelMm: sample.physical.width_mm ? texelMm( sample.files[ 'web/albedo' ], widthMm ) : null,
 	};
 
 }

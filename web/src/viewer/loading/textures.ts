@@ -1,6 +1,11 @@
 import {
-	LinearFilter, LinearMipmapLinearFilter, NoColorSpace, RepeatWrapping, SRGBColorSpace, Texture,
+	DataTexture, LinearFilter, LinearMipmapLinearFilter, NoColorSpace, RepeatWrapping, SRGBColorSpace, Texture,
 } from 'three';
+
+import { MipChain, MipLoader } from './MipLoader.js';
+
+/** A map as loaded: its mip chain built on the CPU, or (where workers cannot read texels) a bitmap. */
+export type MapImage = MipChain | ImageBitmap;
 
 /** What failed while loading a map, for the page to say. */
 export class MapLoadError extends Error {
@@ -53,10 +58,59 @@ export async function fetchBitmap( url: string, what: string, signal?: AbortSign
 
 }
 
-/** A repeating, mipmapped texture of a map: sRGB for albedo, linear data for normals. */
-export function mapTexture( bitmap: ImageBitmap, kind: MapKind, anisotropy = 1 ): Texture {
+/**
+ * Fetches a map and builds its mip levels in the page's map worker (normals averaged as vectors,
+ * albedo in linear light: `normalMips.ts`); where the browser cannot do that in a worker, the map as an
+ * ImageBitmap, whose mipmaps the GPU makes.
+ */
+export async function fetchMap( url: string, kind: MapKind, what: string, signal?: AbortSignal ): Promise<MapImage> {
 
-	const texture = new Texture( bitmap );
+	const loader = MipLoader.get();
+	if ( loader ) {
+
+		try {
+
+			return await loader.load( url, kind, signal );
+
+		} catch ( error ) {
+
+			if ( ( error as Error ).name === 'AbortError' ) throw error;
+			const reply = error as { error: string; unsupported?: boolean };
+			if ( ! reply.unsupported ) throw new MapLoadError( what, url, reply.error );
+
+		}
+
+	}
+
+	return fetchBitmap( url, what, signal );
+
+}
+
+/**
+ * A repeating, mipmapped texture of a map: sRGB for albedo, linear data for normals; trilinear, and
+ * anisotropic as the viewer sets it. A mip chain is uploaded level by level as it is (no GPU mipmaps).
+ */
+export function mapTexture( image: MapImage, kind: MapKind, anisotropy = 1 ): Texture {
+
+	if ( image instanceof MipChain ) {
+
+		const [ first ] = image.levels;
+		const texture = new DataTexture( first.data, first.width, first.height );
+		texture.mipmaps = image.levels.map( ( level ) => ( { data: level.data, width: level.width, height: level.height } ) ) as unknown as typeof texture.mipmaps;
+		return settings( texture, kind, anisotropy, false );
+
+	}
+
+	const bitmap = image;
+	const texture = settings( new Texture( bitmap ), kind, anisotropy, true );
+	// The bitmap is the texture's only copy once uploaded; free it with the texture.
+	texture.addEventListener( 'dispose', () => bitmap.close() );
+	return texture;
+
+}
+
+function settings<T extends Texture>( texture: T, kind: MapKind, anisotropy: number, generateMipmaps: boolean ): T {
+
 	texture.name = kind;
 	texture.flipY = false; // done while decoding
 	texture.premultiplyAlpha = false;
@@ -64,11 +118,9 @@ export function mapTexture( bitmap: ImageBitmap, kind: MapKind, anisotropy = 1 )
 	texture.wrapS = texture.wrapT = RepeatWrapping;
 	texture.magFilter = LinearFilter;
 	texture.minFilter = LinearMipmapLinearFilter;
-	texture.generateMipmaps = true;
+	texture.generateMipmaps = generateMipmaps;
 	texture.anisotropy = anisotropy;
 	texture.needsUpdate = true;
-	// The bitmap is the texture's only copy once uploaded; free it with the texture.
-	texture.addEventListener( 'dispose', () => bitmap.close() );
 	return texture;
 
 }

@@ -59,7 +59,9 @@ const fragmentShader = /* glsl */`
 		vec3 V = normalize( cameraPosition - vWorldPosition );
 		vec3 H = normalize( L + V );
 
-		float diffuse = max( dot( n, L ), 0.0 );
+		// The mean of n·L over the relief under the pixel is the mean normal's: the unit normal's times the
+		// filtered normal's length (the normalised mean alone would brighten a far swatch).
+		float diffuse = max( dot( n, L ), 0.0 ) * normalLength( tangentNormal );
 		float specular = diffuse > 0.0 ? gloss * specularStrength * energy * pow( max( dot( n, H ), 0.0 ), power ) : 0.0;
 		// Relief does not catch a light that is behind the cloth itself.
 		float lit = smoothstep( - 0.05, 0.15, dot( geometricNormal, L ) ) * attenuation;

@@ -1,5 +1,6 @@
 import { Color, DoubleSide, MeshPhysicalMaterial, Texture } from 'three';
 
+import { filteredDiffuse } from './filteredDiffuse.js';
 import { NORMAL_VARIANCE_GLSL } from './normalVariance.js';
 
 export interface ClothMaterialOptions {
@@ -61,6 +62,7 @@ export class ClothMaterial extends MeshPhysicalMaterial {
 				roughnessFactor = varianceRoughness( roughnessFactor, normalTexel.xyz * 2.0 - 1.0 );
 			#endif`,
 		);
+		shader.fragmentShader = filteredDiffuse( shader.fragmentShader );
 
 	}
 

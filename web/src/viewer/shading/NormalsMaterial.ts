@@ -10,7 +10,10 @@ const fragmentShader = /* glsl */`
 
 	void main() {
 
-		vec3 n = mappedNormal( texture2D( normalMap, vUv ).xyz * 2.0 - 1.0 );
+		// The filtered normal as it is, not renormalised: far away a pixel shows the mean of the normals
+		// under it (what the same view drawn finer and averaged shows), not the direction alone.
+		vec3 tangentNormal = texture2D( normalMap, vUv ).xyz * 2.0 - 1.0;
+		vec3 n = mappedNormal( tangentNormal ) * length( tangentNormal );
 		// Data, not colour: (n + 1) / 2 as it is, no output colour-space conversion.
 		gl_FragColor = vec4( n * 0.5 + 0.5, 1.0 );
 

@@ -1,0 +1,120 @@
+import type { MipLevel } from './normalMips.js';
+import type { MipReply, MipRequest } from './mipWorker.js';
+
+/** A map's texels with their mip levels built on the CPU (`normalMips.ts`), level 0 first. */
+export class MipChain {
+
+	readonly levels: MipLevel[];
+
+	constructor( levels: MipLevel[] ) {
+
+		this.levels = levels;
+
+	}
+
+	get width(): number {
+
+		return this.levels[ 0 ].width;
+
+	}
+
+	get height(): number {
+
+		return this.levels[ 0 ].height;
+
+	}
+
+	/** Nothing to free (the arrays go with the texture); here so a chain is closed like an ImageBitmap. */
+	close(): void {
+
+		// Typed arrays are garbage-collected.
+
+	}
+
+}
+
+interface Waiting {
+	resolve: ( chain: MipChain ) => void;
+	reject: ( reply: { error: string; unsupported?: boolean } ) => void;
+}
+
+/**
+ * The page's one map worker (`mipWorker.ts`): `load` fetches a map there and resolves with its mip
+ * chain. Rejects with `{ error, unsupported }` — unsupported when the browser cannot read texels in a
+ * worker (no WebGL 2 on an OffscreenCanvas), so the caller falls back to the GPU's own mipmaps.
+ */
+export class MipLoader {
+
+	private static shared: MipLoader | null = null;
+
+	private readonly worker: Worker;
+	private readonly waiting = new Map<number, Waiting>();
+	private next = 1;
+
+	private constructor() {
+
+		this.worker = new Worker( new URL( './mipWorker.ts', import.meta.url ), { type: 'module', name: 'selvedge-maps' } );
+		this.worker.onmessage = ( event: MessageEvent<MipReply> ) => {
+
+			const reply = event.data;
+			const waiting = this.waiting.get( reply.id );
+			if ( ! waiting ) return;
+			this.waiting.delete( reply.id );
+			if ( 'levels' in reply ) waiting.resolve( new MipChain( reply.levels ) );
+			else waiting.reject( reply );
+
+		};
+		this.worker.onerror = () => {
+
+			for ( const waiting of this.waiting.values() ) waiting.reject( { error: 'the map worker failed', unsupported: true } );
+			this.waiting.clear();
+
+		};
+
+	}
+
+	/** The page's loader, or null where workers are not available. */
+	static get(): MipLoader | null {
+
+		if ( typeof Worker === 'undefined' || typeof OffscreenCanvas === 'undefined' ) return null;
+		try {
+
+			MipLoader.shared ??= new MipLoader();
+
+		} catch {
+
+			return null;
+
+		}
+
+		return MipLoader.shared;
+
+	}
+
+	load( url: string, kind: 'albedo' | 'normal', signal?: AbortSignal ): Promise<MipChain> {
+
+		const id = this.next ++;
+		return new Promise( ( resolve, reject ) => {
+
+			if ( signal?.aborted ) {
+
+				reject( new DOMException( 'aborted', 'AbortError' ) );
+				return;
+
+			}
+
+			signal?.addEventListener( 'abort', () => {
+
+				if ( ! this.waiting.delete( id ) ) return;
+				this.worker.postMessage( { id, cancel: true } satisfies MipRequest );
+				reject( new DOMException( 'aborted', 'AbortError' ) );
+
+			}, { once: true } );
+			this.waiting.set( id, { resolve, reject } );
+			this.worker.postMessage( { id, url, kind } satisfies MipRequest );
+
+		} );
+
+	}
+
+}
