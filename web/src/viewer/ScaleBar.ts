@@ -66,7 +66,8 @@ export class ScaleBar {
 	private shownPx = - 1;
 	private shownLength = - 1;
 	private readonly widths: string[] = [];
-	private readonly labels = new Map<number, string>();
+	/** Label and aria-label per length, made once each. */
+	private readonly labels = new Map<number, [ string, string ]>();
 
 	constructor( container: HTMLElement, source: ScaleSource ) {
 
@@ -106,16 +107,17 @@ export class ScaleBar {
 		if ( lengthMm !== this.shownLength ) {
 
 			this.shownLength = lengthMm;
-			let text = this.labels.get( lengthMm );
-			if ( text === undefined ) {
+			let texts = this.labels.get( lengthMm );
+			if ( texts === undefined ) {
 
-				text = scaleLabel( lengthMm );
-				this.labels.set( lengthMm, text );
+				const text = scaleLabel( lengthMm );
+				texts = [ text, `Scale: the bar is ${ text }` ];
+				this.labels.set( lengthMm, texts );
 
 			}
 
-			this.label.textContent = text;
-			this.element.setAttribute( 'aria-label', `Scale: the bar is ${ text }` );
+			this.label.textContent = texts[ 0 ];
+			this.element.setAttribute( 'aria-label', texts[ 1 ] );
 			this.element.hidden = lengthMm === 0;
 
 		}

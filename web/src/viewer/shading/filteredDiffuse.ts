@@ -7,7 +7,10 @@ const DIRECT_DIFFUSE = 'reflectedLight.directDiffuse += irradiance * diffuseBRDF
  * diffuse light is that of the mean normal under the pixel: three lights with the normalised filtered
  * normal n̂, but the mean of max(n·L, 0) over the relief a pixel covers is n̄·L = |n̄| n̂·L (where the
  * relief faces the light), so the diffuse term is scaled by the filtered normal's length. Ambient light
- * does not depend on the normal and is left as it is. Up close |n̄| = 1 and nothing changes.
+ * does not depend on the normal and is left as it is. The sheen lobe's roughness is widened by the
+ * normals' spread the way Filament widens the specular one (`varianceRoughness`): Charlie sheen grows
+ * where the relief tilts away, so the mean of the tilted yarns' sheen is more than the sheen of their
+ * mean normal. Up close |n̄| = 1 and nothing changes.
  */
 export function filteredDiffuse( fragmentShader: string ): string {
 
