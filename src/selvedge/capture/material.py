@@ -53,7 +53,7 @@ Khronos, ``KHR_materials_sheen``, ``KHR_materials_anisotropy`` and
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -75,6 +75,9 @@ MODEL = "selvedge-shading-1"
 
 #: sin²θ_h floor of three.js's Charlie distribution (keeps the power finite at n·h = 1).
 _SIN2_FLOOR = 0.0078125
+#: Least sheen roughness fitted: sharper sheens are confused with the albedo on flat weaves (a tiny lobe
+#: times a large colour), and fabrics' sheens are broad (0.3 to 1).
+_SHEEN_MIN = 0.3
 #: Below this n·h the highlight is negligible (as in the renderer): zero, not a denormal power.
 _SPEC_FLOOR = 1e-30
 
@@ -229,7 +232,8 @@ class ShadingFit:
 class _Problem:
     """Pooled observations with the Lambertian part removed, and the variable projection over the albedo."""
 
-    def __init__(self, residual, shade, weight, ndoth, ndotl, ndotv, normals, half):
+    def __init__(self, residual, shade, weight, ndoth, ndotl, ndotv, normals, half, *, eliminate_albedo=True):
+        self.eliminate_albedo = eliminate_albedo
         self.residual = residual  # (C, K, P)
         self.shade = shade  # (K, P) max(0, l·n)
         self.weight = weight  # (K, P) 0/1 validity × robust weight
@@ -252,6 +256,8 @@ class _Problem:
 
     def project(self, x: np.ndarray) -> np.ndarray:
         """x (..., K, P) minus its weighted fit by δ·max(0, l·n) per pixel (the albedo correction eliminated)."""
+        if not self.eliminate_albedo:
+            return x
         coefficient = (self._ws * x).sum(axis=-2) * self._inv
         return x - coefficient[..., None, :] * self.shade
 
@@ -320,6 +326,140 @@ def _unit(vectors: np.ndarray) -> np.ndarray:
     return vectors / np.maximum(np.linalg.norm(vectors, axis=-1, keepdims=True), 1e-12)
 
 
+# ------------------------------------------------------------------------------------ joint refinement
+
+
+def _tangent_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors (P, 3) orthogonal to unit normals n (P, 3) and to each other."""
+    helper = np.where(np.abs(n[:, :1]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
+    e1 = _unit(np.cross(n, helper))
+    return e1, np.cross(n, e1)
+
+
+def _lobe_terms(fit: ShadingFit, n: np.ndarray, Lp: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The fit's specular term s·B (K, P) and unit-colour sheen term S (K, P) at normals n (P, 3)."""
+    ndotl = np.einsum("kpc,pc->kp", Lp, n)
+    K, P = ndotl.shape
+    spec = np.zeros((K, P))
+    if fit.specular > 0 and fit.shininess is not None:
+        spec = fit.specular * specular_lobe(n[None], half, shininess=fit.shininess, anisotropy=fit.anisotropy,
+                                            anisotropy_angle=fit.anisotropy_angle or 0.0)
+        spec = np.where(ndotl > 0, spec, 0.0)
+    sheen = np.zeros((K, P))
+    if fit.sheen_roughness is not None and max(fit.sheen_colour) > 0:
+        ndoth = np.einsum("kpc,pc->kp", half, n)
+        sheen = charlie_sheen(ndoth, ndotl, n[:, 2][None, :], roughness=fit.sheen_roughness)
+    return spec, sheen
+
+
+def _refine_pixels(obs, Lp, n, rho, fit, *, saturation, min_shading, iterations, search=32.0, step=1e-3):
+    """Per-pixel Gauss–Newton on the normal (two tangent angles) and the albedo (C) with the lobes fixed.
+
+    obs (K, P, C), Lp (K, P, 3) unit lights, n (P, 3), rho (P, C). Returns refined copies of n and rho;
+    pixels with fewer than three usable observations are left as they were.
+    """
+    K, P, C = obs.shape
+    planes = np.moveaxis(obs, 2, 0)  # (C, K, P)
+    colour = np.broadcast_to(np.asarray(fit.sheen_colour, np.float64)[:C] if C == 3 else
+                             np.full(C, float(np.mean(fit.sheen_colour))), (C,))
+    half = _unit(Lp + np.array([0.0, 0.0, 1.0]))
+    finite = np.isfinite(planes).all(axis=0)
+    clipped = np.zeros((K, P), bool)
+    if saturation is not None:
+        clipped = (planes >= saturation * (1.0 - 1e-6)).any(axis=0)
+    data = np.nan_to_num(planes)
+    n = n.copy()
+    rho = rho.copy()
+    good = np.isfinite(n).all(axis=1) & np.isfinite(rho).all(axis=1)
+    n[~good] = (0.0, 0.0, 1.0)
+    rho[~good] = 0.0
+
+    def model(normals, albedo):
+        shade = np.maximum(np.einsum("kpc,pc->kp", Lp, normals), 0.0)
+        spec, sheen = _lobe_terms(fit, normals, Lp, half)
+        return albedo.T[:, None, :] * shade[None] + spec[None] + colour[:, None, None] * sheen[None], shade, spec, sheen
+
+    # The per-pixel cost has several minima where a highlight is strong (a normal that puts the highlight
+    # under another light explains the data nearly as well): start from the best of a cap of normals
+    # around the one given, each with its least-squares albedo for the lobes' prediction at it.
+    if search > 0:
+        e1, e2 = _tangent_basis(n)
+        lit_ok = finite & ~clipped
+        best_cost = np.full(P, np.inf)
+        best_n, best_rho = n.copy(), rho.copy()
+        rings = [0.0] + [search * (i + 1) / 4 for i in range(4)]
+        for ring in rings:
+            for phi in (np.arange(12) * (2 * math.pi / 12) if ring > 0 else [0.0]):
+                t = math.radians(ring)
+                cand = _unit(math.cos(t) * n + math.sin(t) * (math.cos(phi) * e1 + math.sin(phi) * e2))
+                shade = np.maximum(np.einsum("kpc,pc->kp", Lp, cand), 0.0)
+                spec, sheen = _lobe_terms(fit, cand, Lp, half)
+                lobes = spec[None] + colour[:, None, None] * sheen[None]
+                w = (lit_ok & (shade > min_shading)).astype(np.float64)
+                den = (w * shade * shade).sum(axis=0)
+                albedo = np.maximum(((data - lobes) * (w * shade)[None]).sum(axis=1) / np.maximum(den, 1e-12), 0.0)
+                # observations cast into shadow are left out, as in the refinement below
+                diffuse = albedo[:, None, :] * shade[None]
+                w = w * (data.sum(axis=0) >= 0.5 * diffuse.sum(axis=0))
+                res = (data - diffuse - lobes) * w[None]
+                total = (res**2).sum(axis=(0, 1)) / np.maximum(w.sum(axis=0), 1.0)
+                better = (total < best_cost) & (w.sum(axis=0) >= 3) & (cand[:, 2] > 0.05)
+                best_cost = np.where(better, total, best_cost)
+                best_n[better], best_rho[better] = cand[better], albedo.T[better]
+        n, rho = best_n, best_rho
+
+    eye = np.eye(2 + C)
+    for _ in range(int(iterations)):
+        predicted, shade, spec, sheen = model(n, rho)
+        ndotl = np.einsum("kpc,pc->kp", Lp, n)
+        diffuse = rho.T[:, None, :] * shade[None]
+        # Lit, finite, unclipped, and not cast into shadow (far darker than the diffuse part alone).
+        w = (finite & ~clipped & (ndotl > min_shading)
+             & (data.sum(axis=0) >= 0.5 * diffuse.sum(axis=0))).astype(np.float64)
+        enough = (w.sum(axis=0) >= 3) & good
+        residual = (data - predicted) * w[None]
+        cost = (residual**2).sum(axis=(0, 1))
+        e1, e2 = _tangent_basis(n)
+        jn = np.empty((C, K, P, 2))
+        for j, e in enumerate((e1, e2)):
+            moved = _unit(n + step * e)
+            spec_j, sheen_j = _lobe_terms(fit, moved, Lp, half)
+            lobe_rate = (spec_j - spec) / step
+            sheen_rate = (sheen_j - sheen) / step
+            ldote = np.einsum("kpc,pc->kp", Lp, e) * (ndotl > 0)
+            jn[..., j] = rho.T[:, None, :] * ldote[None] + lobe_rate[None] + colour[:, None, None] * sheen_rate[None]
+        jw = jn * w[None, :, :, None]
+        A = np.zeros((P, 2 + C, 2 + C))
+        b = np.zeros((P, 2 + C))
+        A[:, :2, :2] = np.einsum("ckpi,ckpj->pij", jw, jn)
+        b[:, :2] = np.einsum("ckpi,ckp->pi", jw, residual)
+        for c in range(C):
+            A[:, :2, 2 + c] = A[:, 2 + c, :2] = np.einsum("kpi,kp->pi", jw[c], shade)
+            A[:, 2 + c, 2 + c] = (w * shade * shade).sum(axis=0)
+            b[:, 2 + c] = (w * shade * residual[c]).sum(axis=0)
+        damping = 1e-6 * np.maximum(np.trace(A, axis1=1, axis2=2), 1e-12)[:, None, None] * eye
+        try:
+            delta = np.linalg.solve(A + damping, b[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            break
+        turn = np.hypot(delta[:, 0], delta[:, 1])
+        delta[:, :2] *= np.minimum(1.0, 0.2 / np.maximum(turn, 1e-12))[:, None]  # at most ~11° a step
+        delta[~enough] = 0.0
+        for scale in (1.0, 0.5, 0.25):
+            trial_n = _unit(n + scale * (delta[:, :1] * e1 + delta[:, 1:2] * e2))
+            trial_rho = np.maximum(rho + scale * delta[:, 2:], 0.0)
+            trial_cost = (((data - model(trial_n, trial_rho)[0]) * w[None]) ** 2).sum(axis=(0, 1))
+            better = enough & (trial_cost < cost)
+            n[better], rho[better] = trial_n[better], trial_rho[better]
+            cost = np.where(better, trial_cost, cost)
+            delta[better] = 0.0
+            if not delta.any():
+                break
+    n[~good] = np.nan
+    rho[~good] = np.nan
+    return n, rho
+
+
 def fit_shading_pixels(
     observations: np.ndarray,
     lights: np.ndarray,
@@ -330,6 +470,7 @@ def fit_shading_pixels(
     min_shading: float = 0.05,
     significance: float = 1e-3,
     anisotropy_floor: float = 0.15,
+    rounds: int = 3,
 ) -> ShadingFit:
     """:func:`fit_shading` on pixels already flattened and chosen: observations (K, P[, C]).
 
@@ -341,7 +482,7 @@ def fit_shading_pixels(
         Unit vectors toward the lights, shared or per pixel (near lights).
     normals : ndarray, shape (P, 3)
     albedo : ndarray, shape (P,) or (P, C)
-    saturation, min_shading, significance, anisotropy_floor
+    saturation, min_shading, significance, anisotropy_floor, rounds
         As in :func:`fit_shading`.
     """
     obs = np.asarray(observations, np.float64)
@@ -367,14 +508,328 @@ def fit_shading_pixels(
         rho = np.repeat(rho, C, axis=1)
     if rho.shape != (P, C):
         raise ValueError(f"albedo must have shape (P, C) = ({P}, {C}) or (P,), got {np.asarray(albedo).shape}")
+    if rounds < 0:
+        raise ValueError(f"rounds must be >= 0 (0: the lobes on the normals given, no refinement), got {rounds}")
     L = _unit(L)
-    options = dict(saturation=saturation, min_shading=min_shading, significance=significance,
-                   anisotropy_floor=anisotropy_floor)
-    fit, _ = _fit_lobes(obs, L, n, rho, start=None, **options)
+    fit, _, _ = _joint_fit(obs, L, n, rho, rounds=rounds, saturation=saturation, min_shading=min_shading,
+                           significance=significance, anisotropy_floor=anisotropy_floor)
     return fit
 
 
-def _fit_lobes(obs, L, n, rho, *, start, saturation, min_shading, significance, anisotropy_floor):
+def _lm_terms(obs_planes, Lp, half, n, rho, g, layout, *, clipped, finite, min_shading):
+    """Prediction pieces for the joint Levenberg–Marquardt step (see :func:`_joint_lm`)."""
+    ndotl = np.einsum("kpc,pc->kp", Lp, n)
+    shade = np.maximum(ndotl, 0.0)
+    fit = _fit_of(g, layout)
+    spec, sheen = _lobe_terms(fit, n, Lp, half)
+    colour = _colour_of(g, layout, rho.shape[1])
+    diffuse = rho.T[:, None, :] * shade[None]
+    predicted = diffuse + spec[None] + colour[:, None, None] * sheen[None]
+    w = (finite & ~clipped & (ndotl > min_shading) & (obs_planes.sum(axis=0) >= 0.5 * diffuse.sum(axis=0)))
+    return predicted, w.astype(np.float64), ndotl, shade, spec, sheen, fit
+
+
+def _fit_of(g, layout) -> ShadingFit:
+    """A ShadingFit (shape and weights only) from the joint step's global vector g."""
+    spec = layout["spec"]
+    sheen = layout["sheen"]
+    C = layout["C"]
+    colour = tuple(float(v) for v in g[sheen:sheen + C]) if sheen is not None else (0.0,) * C
+    if C == 1:
+        colour = colour * 3
+    return ShadingFit(
+        specular=float(g[spec]) if spec is not None else 0.0,
+        shininess=float(math.exp(g[spec + 1])) if spec is not None else None, roughness=None,
+        anisotropy=float(g[spec + 2]) if spec is not None and layout["aniso"] else 0.0,
+        anisotropy_angle=float(g[spec + 3]) if spec is not None and layout["aniso"] else None,
+        sheen_colour=(colour[0], colour[1], colour[2]),
+        sheen_roughness=float(g[sheen + C]) if sheen is not None else None,
+        pixels=0, observations=0, rms_lambert=0.0, rms=0.0)
+
+
+def _colour_of(g, layout, C) -> np.ndarray:
+    sheen = layout["sheen"]
+    return np.zeros(C) if sheen is None else np.asarray(g[sheen:sheen + C], np.float64)
+
+
+def _joint_lm(obs, Lp, n, rho, fit, *, saturation, min_shading, iterations=12):
+    """Levenberg–Marquardt over every unknown at once: each pixel's normal (two tangent angles) and albedo,
+    and the lobes' weights and shapes, the per-pixel blocks eliminated by their Schur complement (as in
+    bundle adjustment, Triggs et al. 2000), so a step costs a batch of (2 + C)² solves and one small
+    dense solve.  Returns (fit, normals, albedo); weights and shapes stay in their bounds.
+    """
+    K, P, C = obs.shape
+    planes = np.moveaxis(obs, 2, 0)
+    finite = np.isfinite(planes).all(axis=0)
+    clipped = np.zeros((K, P), bool) if saturation is None else (planes >= saturation * (1.0 - 1e-6)).any(axis=0)
+    data = np.nan_to_num(planes)
+    good = np.isfinite(n).all(axis=1) & np.isfinite(rho).all(axis=1)
+    n = np.where(good[:, None], n, (0.0, 0.0, 1.0))
+    rho = np.where(good[:, None], rho, 0.0)
+    finite &= good[None]
+    half = _unit(Lp + np.array([0.0, 0.0, 1.0]))
+    has_spec = fit.specular > 0 and fit.shininess is not None
+    has_sheen = fit.sheen_roughness is not None and max(fit.sheen_colour) > 0
+    if not has_spec and not has_sheen:
+        return fit, n, rho
+    aniso = has_spec and fit.anisotropy > 0
+    g_list: list[float] = []
+    lower: list[float] = []
+    upper: list[float] = []
+    layout: dict[str, Any] = {"C": C, "aniso": aniso, "spec": None, "sheen": None}
+    if has_spec:
+        layout["spec"] = len(g_list)
+        g_list += [fit.specular, math.log(float(fit.shininess)), fit.anisotropy, float(fit.anisotropy_angle or 0.0)]
+        lower += [0.0, math.log(2.0), 0.0, -np.inf]
+        upper += [np.inf, math.log(5000.0), 0.98 if aniso else 0.0, np.inf]
+    if has_sheen:
+        layout["sheen"] = len(g_list)
+        colour = np.asarray(fit.sheen_colour, np.float64)
+        g_list += list(colour[:C] if C == 3 else [float(colour.mean())]) + [float(fit.sheen_roughness or 0.5)]
+        lower += [0.0] * C + [_SHEEN_MIN]
+        upper += [np.inf] * C + [1.0]
+    g = np.array(g_list)
+    lo, hi = np.array(lower), np.array(upper)
+    free = np.ones(g.size, bool)
+    if has_spec and not aniso:
+        free[layout["spec"] + 2:layout["spec"] + 4] = False  # isotropic: no strength, no direction
+    G = g.size
+    steps = np.full(G, 1e-4)
+    if has_spec:
+        steps[layout["spec"] + 1] = 1e-3
+        steps[layout["spec"] + 2] = 1e-3
+        steps[layout["spec"] + 3] = 0.05
+    if has_sheen:
+        steps[layout["sheen"] + C] = 1e-3
+    eye_p = np.eye(2 + C)
+    lam = 1e-3
+    predicted, w, ndotl, shade, spec, sheen, current = _lm_terms(data, Lp, half, n, rho, g, layout, clipped=clipped,
+                                                                 finite=finite, min_shading=min_shading)
+    residual = (data - predicted) * w[None]
+    cost = float((residual**2).sum())
+    def pixel_weights(w, residual):
+        # A pixel the model cannot explain (a normal caught in a wrong minimum, a defect) must not bend the
+        # lobes: pixels whose RMS residual is beyond three robust scales count less (Cauchy-like).
+        used = w.sum(axis=0) * C
+        rms = np.sqrt((residual**2).sum(axis=(0, 1)) / np.maximum(used, 1.0))
+        scale = 1.4826 * float(np.median(rms[used > 0])) if (used > 0).any() else 0.0
+        if scale <= 0:
+            return w
+        return w * np.minimum(1.0, (3.0 * scale / np.maximum(rms, 1e-30)) ** 2)[None]
+
+    for _ in range(int(iterations)):
+        w = pixel_weights(w, residual)
+        residual = (data - predicted) * (w > 0)[None]
+        cost = float((w[None] * residual**2).sum())
+        colour = _colour_of(g, layout, C)
+        e1, e2 = _tangent_basis(n)
+        jp = np.zeros((C, K, P, 2 + C))
+        for j, e in enumerate((e1, e2)):
+            moved = _unit(n + 1e-3 * e)
+            spec_j, sheen_j = _lobe_terms(current, moved, Lp, half)
+            ldote = np.einsum("kpc,pc->kp", Lp, e) * (ndotl > 0)
+            jp[..., j] = (rho.T[:, None, :] * ldote[None] + ((spec_j - spec) / 1e-3)[None]
+                          + colour[:, None, None] * ((sheen_j - sheen) / 1e-3)[None])
+        for c in range(C):
+            jp[c, :, :, 2 + c] = shade
+        jg = np.zeros((C, K, P, G))
+        for i in np.flatnonzero(free):
+            if has_spec and i == layout["spec"]:
+                jg[..., i] = (spec / max(g[i], 1e-12))[None] if g[i] > 1e-12 else \
+                    _lobe_terms(_fit_of(np.where(np.arange(G) == i, 1.0, g), layout), n, Lp, half)[0][None]
+                continue
+            if has_sheen and layout["sheen"] <= i < layout["sheen"] + C:
+                jg[i - layout["sheen"], :, :, i] = sheen
+                continue
+            step = steps[i] if g[i] + steps[i] <= hi[i] else -steps[i]  # (backward at an upper bound)
+            moved_g = g.copy()
+            moved_g[i] += step
+            spec_i, sheen_i = _lobe_terms(_fit_of(moved_g, layout), n, Lp, half)
+            jg[..., i] = ((spec_i - spec) / step)[None] + colour[:, None, None] * ((sheen_i - sheen) / step)[None]
+        jpw = jp * w[None, :, :, None]
+        jgw = jg * w[None, :, :, None]
+        U = np.einsum("ckpi,ckpj->pij", jpw, jp)
+        W = np.einsum("ckpi,ckpj->pij", jpw, jg)
+        V = np.einsum("ckpi,ckpj->ij", jgw, jg)
+        ep = np.einsum("ckpi,ckp->pi", jpw, residual)
+        eg = np.einsum("ckpi,ckp->i", jgw, residual)
+        enough = (w.sum(axis=0) >= 3)
+        while True:
+            Ud = U + (lam * np.einsum("pii->pi", U)[:, :, None] + 1e-9 * (1.0 + np.trace(U, axis1=1, axis2=2))[:, None, None]) * eye_p
+            Ud[~enough] = eye_p
+            Uinv = np.linalg.inv(Ud)
+            Y = np.einsum("pij,pjk->pik", np.transpose(W, (0, 2, 1)), Uinv)  # (P, G, 2 + C)
+            Yw = Y * enough[:, None, None]
+            S = V + lam * np.diag(np.diag(V)) - np.einsum("pij,pjk->ik", Yw, W)
+            rhs = eg - np.einsum("pij,pj->i", Yw, ep)
+            S[~free] = 0.0
+            S[:, ~free] = 0.0
+            S[~free, ~free] = 1.0
+            rhs[~free] = 0.0
+            S += 1e-12 * max(float(np.trace(S)), 1e-30) * np.eye(G)
+            try:
+                dg = np.linalg.solve(S, rhs)
+            except np.linalg.LinAlgError:
+                return current, n, rho
+            dp = np.einsum("pij,pj->pi", Uinv, ep - np.einsum("pij,j->pi", W, dg))
+            dp[~enough] = 0.0
+            turn = np.hypot(dp[:, 0], dp[:, 1])
+            dp[:, :2] *= np.minimum(1.0, 0.2 / np.maximum(turn, 1e-12))[:, None]
+            trial_g = np.clip(g + dg, lo, hi)
+            trial_n = _unit(n + dp[:, :1] * e1 + dp[:, 1:2] * e2)
+            trial_rho = np.maximum(rho + dp[:, 2:], 0.0)
+            parts = _lm_terms(data, Lp, half, trial_n, trial_rho, trial_g, layout, clipped=clipped, finite=finite,
+                              min_shading=min_shading)
+            # Judged on the observations used now, so a step cannot win by dropping some.
+            trial_cost = float((w[None] * (data - parts[0]) ** 2).sum())
+            if trial_cost < cost:
+                lam = max(lam / 3.0, 1e-7)
+                g = trial_g
+                # The pixels' own Gauss–Newton steps, each accepted on its own, under the new lobes.
+                n, rho = _refine_pixels(obs, Lp, trial_n, trial_rho, _fit_of(g, layout), saturation=saturation,
+                                        min_shading=min_shading, iterations=2, search=0.0)
+                predicted, w, ndotl, shade, spec, sheen, current = _lm_terms(
+                    data, Lp, half, n, rho, g, layout, clipped=clipped, finite=finite, min_shading=min_shading)
+                residual = (data - predicted) * w[None]
+                cost = float((residual**2).sum())
+                break
+            lam *= 4.0
+            if lam > 1e6:
+                return current, n, rho
+    return current, n, rho
+
+
+#: Lobe shapes the joint fit tries first: (Blinn-Phong power, anisotropy strength, angle, sheen roughness).
+_SHAPES = [(m, a, angle, r) for m in (10.0, 30.0, 100.0)
+           for a, angle in ((0.0, 0.0), (0.6, 0.0), (0.6, 45.0), (0.6, 90.0), (0.6, 135.0)) for r in (0.35, 0.8)]
+
+
+def _earns_place(obs, Lp, full, reduced, *, q, significance, saturation, min_shading) -> bool:
+    """F test of the joint model with a lobe against the joint model without it (normals re-solved in both).
+
+    Pixels the full model leaves beyond three robust scales (RMS per pixel) are left out of both sums,
+    as in the joint fit's own weights.
+    """
+    K, P, C = obs.shape
+    per_pixel, used = _joint_residuals(obs, Lp, *full, saturation=saturation, min_shading=min_shading)
+    per_pixel_without, _ = _joint_residuals(obs, Lp, *reduced, saturation=saturation, min_shading=min_shading)
+    rms = np.sqrt(per_pixel / np.maximum(used, 1))
+    scale = 1.4826 * float(np.median(rms[used > 0])) if (used > 0).any() else 0.0
+    keep = (used > 0) & (rms <= 3.0 * scale)
+    rss, rss_without = float(per_pixel[keep].sum()), float(per_pixel_without[keep].sum())
+    dof = max(int(used[keep].sum()) - int(keep.sum()) * (2 + C) - (5 + C), 1)
+    if rss <= 0:
+        return rss_without > 0
+    return bool(((rss_without - rss) / q) / (rss / dof) > stats.f.ppf(1.0 - significance, q, dof))
+
+
+def _joint_residuals(obs, Lp, n, rho, fit, *, saturation, min_shading) -> tuple[np.ndarray, np.ndarray]:
+    """Per pixel: the whole model's squared residual summed over lights and channels, and the values used."""
+    planes = np.nan_to_num(np.moveaxis(obs, 2, 0))
+    C = obs.shape[2]
+    half = _unit(Lp + np.array([0.0, 0.0, 1.0]))
+    normals = np.nan_to_num(n)
+    ndotl = np.einsum("kpc,pc->kp", Lp, normals)
+    spec, sheen = _lobe_terms(fit, normals, Lp, half)
+    colour = np.asarray(fit.sheen_colour, np.float64)[:C] if C == 3 else np.full(C, float(np.mean(fit.sheen_colour)))
+    diffuse = np.nan_to_num(rho).T[:, None, :] * np.maximum(ndotl, 0.0)[None]
+    w = np.isfinite(obs).all(axis=2) & (ndotl > min_shading) & (planes.sum(axis=0) >= 0.5 * diffuse.sum(axis=0))
+    if saturation is not None:
+        w &= ~(planes >= saturation * (1.0 - 1e-6)).any(axis=0)
+    residual = (planes - diffuse - spec[None] - colour[:, None, None] * sheen[None]) * w[None]
+    return (residual**2).sum(axis=(0, 1)), w.sum(axis=0) * C
+
+
+def _joint_cost(obs, Lp, n, rho, fit, *, saturation, min_shading) -> float:
+    """Mean squared residual of the whole model (albedo, normal, lobes) over the usable observations."""
+    per_pixel, used = _joint_residuals(obs, Lp, n, rho, fit, saturation=saturation, min_shading=min_shading)
+    return float(per_pixel.sum() / max(int(used.sum()), 1))
+
+
+def _joint_fit(obs, L, n, rho, *, rounds, saturation, min_shading, significance, anisotropy_floor,
+               search_pixels=400):
+    """Lobes and per-pixel normals and albedo together: (fit, normals, albedo).
+
+    Lobes fitted on normals a highlight has bent are far off (a broad lobe fits highlights seen in the
+    wrong place), and refining normals under such lobes keeps them bent.  So the lobe shapes of a
+    coarse grid are each judged by what the whole model leaves once a subset of pixels has had its
+    normals and albedo re-solved under them (weights by least squares, twice); the best shape then
+    alternates with the per-pixel refinement over all the pixels, its shape refined each round.
+    """
+    K, P, _ = obs.shape
+    options = dict(saturation=saturation, min_shading=min_shading, significance=significance,
+                   anisotropy_floor=anisotropy_floor)
+    refine = dict(saturation=saturation, min_shading=min_shading)
+    Lp = np.broadcast_to(L[:, None, :] if L.ndim == 2 else L, (K, P, 3))
+    if rounds == 0:
+        fit, x = _fit_lobes(obs, L, n, rho, start=None, **options)
+        return fit, n, rho
+    # Whether there is anything beyond Lambert at all (the F test on the grid's best shape).
+    fit, x = _fit_lobes(obs, L, n, rho, start=None, refine_shape=False, **options)
+    if x is None:  # matte: nothing to discount from the normals
+        return fit, n, rho
+    # 1. The lobe shape: a grid, each judged on a subset after re-solving its normals.
+    sub = np.linspace(0, P - 1, min(int(search_pixels), P)).round().astype(np.int64)
+    obs_s, n_s, rho_s = obs[:, sub], n[sub], rho[sub]
+    L_s = L if L.ndim == 2 else L[:, sub]
+    Lp_s = Lp[:, sub]
+    best = (np.inf, None)
+    shapes = [(math.log(m), a, angle, r) for m, a, angle, r in _SHAPES] + [tuple(float(v) for v in x)]
+    for shape in shapes:
+        try:
+            trial, xs = _fit_lobes(obs_s, L_s, n_s, rho_s, start=shape, refine_shape=False, **options)
+            if xs is None:
+                continue
+            n1, rho1 = _refine_pixels(obs_s, Lp_s, n_s, rho_s, trial, iterations=2, **refine)
+            trial, xs = _fit_lobes(obs_s, L_s, n1, rho1, start=shape, refine_shape=False, eliminate_albedo=False,
+                                   **options)
+            if xs is None:
+                continue
+            n2, rho2 = _refine_pixels(obs_s, Lp_s, n1, rho1, trial, iterations=2, search=12.0, **refine)
+        except ValueError:
+            continue
+        cost = _joint_cost(obs_s, Lp_s, n2, rho2, trial, **refine)
+        if cost < best[0]:
+            best = (cost, shape)
+    if best[1] is None:
+        return fit, n, rho
+    # 2. Alternate over all the pixels from the best shape, refining it.
+    x = np.array(best[1], float)
+    fit, x = _fit_lobes(obs, L, n, rho, start=x, refine_shape=False, **options)
+    if x is None:
+        return fit, n, rho
+    n, rho = _refine_pixels(obs, Lp, n, rho, fit, iterations=2, **refine)
+    start_n, start_rho = n, rho
+    joint, n, rho = _joint_lm(obs, Lp, start_n, start_rho, fit, iterations=4 * int(rounds), **refine)
+    # Pixels still caught in a wrong minimum look again under the joint lobes, which then move once more.
+    n, rho = _refine_pixels(obs, Lp, n, rho, joint, iterations=2, **refine)
+    joint, n, rho = _joint_lm(obs, Lp, n, rho, joint, iterations=int(rounds), **refine)
+    start_n, start_rho = n, rho
+    # Each lobe must earn its place in the joint model too: normals refined under a lobe have adapted to
+    # it, so the lobe's F test is made against the joint fit without it (its normals re-solved as well).
+    for lobe in ("sheen", "specular"):
+        present = joint.sheen_roughness is not None if lobe == "sheen" else joint.shininess is not None
+        if not present:
+            continue
+        other = joint.sheen_roughness is not None if lobe == "specular" else joint.shininess is not None
+        if not other:
+            continue  # the only lobe: the F test at the end decides
+        without = replace(joint, sheen_colour=(0.0, 0.0, 0.0), sheen_roughness=None) if lobe == "sheen" else \
+            replace(joint, specular=0.0, shininess=None, anisotropy=0.0, anisotropy_angle=None)
+        alt, alt_n, alt_rho = _joint_lm(obs, Lp, start_n, start_rho, without, iterations=4 * int(rounds), **refine)
+        if not _earns_place(obs, Lp, (n, rho, joint), (alt_n, alt_rho, alt), q=obs.shape[2] + 1 if lobe == "sheen"
+                            else 4, significance=significance, **refine):
+            joint, n, rho = alt, alt_n, alt_rho
+    # The weights once more by linear least squares at the refined normals, with the F tests for each lobe.
+    x = np.array([math.log(joint.shininess) if joint.shininess else x[0], joint.anisotropy,
+                  joint.anisotropy_angle if joint.anisotropy_angle is not None else 0.0,
+                  joint.sheen_roughness if joint.sheen_roughness is not None else x[3]])
+    fit, _ = _fit_lobes(obs, L, n, rho, start=x, refine_shape=False, **options)
+    return fit, n, rho
+
+
+def _fit_lobes(obs, L, n, rho, *, start, saturation, min_shading, significance, anisotropy_floor,
+               eliminate_albedo=True, refine_shape=True):
     """One fit of the lobes for fixed normals and albedo: (ShadingFit, nonlinear parameters or None if matte)."""
     K, P, C = obs.shape
     Lp = L[:, None, :] if L.ndim == 2 else L
@@ -401,7 +856,8 @@ def _fit_lobes(obs, L, n, rho, *, start, saturation, min_shading, significance, 
     valid &= (valid.sum(axis=0) >= 3)[None]  # the albedo correction needs a few lights per pixel
     rms_lambert = float(np.sqrt((residual**2).sum(axis=0)[valid].sum() / max(valid.sum() * C, 1)))
 
-    problem = _Problem(residual, shade, valid.astype(np.float64), ndoth, ndotl, ndotv, np.nan_to_num(n), half)
+    problem = _Problem(residual, shade, valid.astype(np.float64), ndoth, ndotl, ndotv, np.nan_to_num(n), half,
+                       eliminate_albedo=eliminate_albedo)
 
     def evaluate(x, **flags):
         lobe, sheen = problem.bases(x[0], x[1], x[2], x[3])
@@ -417,11 +873,13 @@ def _fit_lobes(obs, L, n, rho, *, start, saturation, min_shading, significance, 
         turned = [(start[0], 0.6, angle, start[3]) for angle in (0.0, 45.0, 90.0, 135.0)]
         start = min([start, *turned], key=cost)
     start = tuple(float(v) for v in start)
-    lower = [math.log(2.0), 0.0, -np.inf, 0.1]
+    lower = [math.log(2.0), 0.0, -np.inf, _SHEEN_MIN]
     upper = [math.log(5000.0), 0.98, np.inf, 1.0]
 
     def refine(x0, weights_round: int):
         del weights_round
+        if not refine_shape:
+            return np.asarray(x0, float)
         result = optimize.least_squares(lambda x: evaluate(x)[1], np.clip(x0, lower, upper), bounds=(lower, upper),
                                         x_scale=[0.5, 0.2, 20.0, 0.1], diff_step=1e-4, xtol=1e-7, ftol=1e-9,
                                         max_nfev=40)
@@ -500,6 +958,7 @@ def fit_shading(
     min_shading: float = 0.05,
     significance: float = 1e-3,
     anisotropy_floor: float = 0.15,
+    rounds: int = 3,
 ) -> ShadingFit:
     """Fit one sample's specular, anisotropy and sheen parameters from its photographs.
 
@@ -609,7 +1068,8 @@ def fit_shading(
     flat = images.reshape(count, rows * cols, channels)[:, index]
     albedo_flat = rho.reshape(rows * cols, -1)[index]
     return fit_shading_pixels(flat, L, n.reshape(-1, 3)[index], albedo_flat, saturation=saturation,
-                              min_shading=min_shading, significance=significance, anisotropy_floor=anisotropy_floor)
+                              min_shading=min_shading, significance=significance, anisotropy_floor=anisotropy_floor,
+                              rounds=rounds)
 
 
 def fit_capture(spec, maps_dir, *, srgb: bool, max_pixels: int = 4000) -> ShadingFit:
