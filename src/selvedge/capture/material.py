@@ -470,7 +470,7 @@ def fit_shading_pixels(
     min_shading: float = 0.05,
     significance: float = 1e-3,
     anisotropy_floor: float = 0.15,
-    rounds: int = 3,
+    joint: bool = False,
 ) -> ShadingFit:
     """:func:`fit_shading` on pixels already flattened and chosen: observations (K, P[, C]).
 
@@ -482,7 +482,7 @@ def fit_shading_pixels(
         Unit vectors toward the lights, shared or per pixel (near lights).
     normals : ndarray, shape (P, 3)
     albedo : ndarray, shape (P,) or (P, C)
-    saturation, min_shading, significance, anisotropy_floor, rounds
+    saturation, min_shading, significance, anisotropy_floor, joint
         As in :func:`fit_shading`.
     """
     obs = np.asarray(observations, np.float64)
@@ -508,10 +508,8 @@ def fit_shading_pixels(
         rho = np.repeat(rho, C, axis=1)
     if rho.shape != (P, C):
         raise ValueError(f"albedo must have shape (P, C) = ({P}, {C}) or (P,), got {np.asarray(albedo).shape}")
-    if rounds < 0:
-        raise ValueError(f"rounds must be >= 0 (0: the lobes on the normals given, no refinement), got {rounds}")
     L = _unit(L)
-    fit, _, _ = _joint_fit(obs, L, n, rho, rounds=rounds, saturation=saturation, min_shading=min_shading,
+    fit, _, _ = _joint_fit(obs, L, n, rho, rounds=3 if joint else 0, saturation=saturation, min_shading=min_shading,
                            significance=significance, anisotropy_floor=anisotropy_floor)
     return fit
 
@@ -958,7 +956,7 @@ def fit_shading(
     min_shading: float = 0.05,
     significance: float = 1e-3,
     anisotropy_floor: float = 0.15,
-    rounds: int = 3,
+    joint: bool = False,
 ) -> ShadingFit:
     """Fit one sample's specular, anisotropy and sheen parameters from its photographs.
 
@@ -1069,10 +1067,10 @@ def fit_shading(
     albedo_flat = rho.reshape(rows * cols, -1)[index]
     return fit_shading_pixels(flat, L, n.reshape(-1, 3)[index], albedo_flat, saturation=saturation,
                               min_shading=min_shading, significance=significance, anisotropy_floor=anisotropy_floor,
-                              rounds=rounds)
+                              joint=joint)
 
 
-def fit_capture(spec, maps_dir, *, srgb: bool, max_pixels: int = 4000) -> ShadingFit:
+def fit_capture(spec, maps_dir, *, srgb: bool, max_pixels: int = 4000, joint: bool = True) -> ShadingFit:
     """:func:`fit_shading` for a capture folder and the maps :func:`~selvedge.capture.pipeline.run_capture` made.
 
     The photographs are decoded and linearised as the capture did (its colour space, the dark frame
@@ -1139,4 +1137,4 @@ def fit_capture(spec, maps_dir, *, srgb: bool, max_pixels: int = 4000) -> Shadin
     rho = albedo.reshape(rows * cols, 3)[index]
     if channels == 1:
         rho = rho.mean(axis=1, keepdims=True)
-    return fit_shading_pixels(observations, directions, normals.reshape(-1, 3)[index], rho)
+    return fit_shading_pixels(observations, directions, normals.reshape(-1, 3)[index], rho, joint=joint)

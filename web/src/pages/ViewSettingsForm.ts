@@ -2,7 +2,7 @@ import { FRONT_MAX_SLANT } from '../viewer/controls/lightArcball.js';
 import { MODEL_NAMES } from '../viewer/models/catalogueModels.js';
 import { maxSlantFor } from '../viewer/state/backLighting.js';
 import {
-	FLEX_NAMES, LIGHT_KINDS, SHADINGS, SPIN_TARGETS, VIEW_STATE_RANGES, defaultViewState, type ViewState,
+	FLEX_NAMES, LIGHT_KINDS, MATERIAL_SOURCES, SHADINGS, SPIN_TARGETS, VIEW_STATE_RANGES, defaultViewState, type ViewState,
 } from '../viewer/state/ViewState.js';
 import type { Viewer } from '../viewer/Viewer.js';
 
@@ -10,7 +10,7 @@ const LABELS: Record<string, string> = {
 	swatch: 'Flat swatch', drape: 'Drape', sleeve: 'Sleeve', mannequin: 'Mannequin',
 	classic: 'Classic (Blinn-Phong)', cloth: 'Cloth (physical, sheen)', normals: 'Normals (debug)',
 	dir: 'Directional', point: 'Point', none: 'None', model: 'Model', camera: 'Camera', light: 'Light',
-	wave: 'Wave', sway: 'Sway',
+	wave: 'Wave', sway: 'Sway', fitted: 'Fitted to the photographs', fixed: 'Fixed defaults',
 };
 
 interface Slider { key: keyof ViewState; label: string; min: number; max: number; step: number; unit: string }
@@ -58,6 +58,7 @@ export class ViewSettingsForm {
 			<fieldset><legend>Model and shading</legend>
 				${ select( 'model', 'Model', MODEL_NAMES ) }
 				${ select( 'shading', 'Shading', SHADINGS ) }
+				${ select( 'material', 'Material', MATERIAL_SOURCES ) }
 				${ select( 'flex', 'Flex', FLEX_NAMES ) }
 			</fieldset>
 			<fieldset><legend>Light</legend>
@@ -104,7 +105,7 @@ export class ViewSettingsForm {
 	/** Puts a state into the fields. */
 	show( state: ViewState ): void {
 
-		for ( const name of [ 'model', 'shading', 'flex', 'light', 'spin' ] as const ) this.field<HTMLSelectElement>( name ).value = state[ name ];
+		for ( const name of [ 'model', 'shading', 'material', 'flex', 'light', 'spin' ] as const ) this.field<HTMLSelectElement>( name ).value = state[ name ];
 		this.field<HTMLInputElement>( 'color' ).value = state.color;
 		this.field<HTMLInputElement>( 'inertia' ).checked = state.inertia;
 		const back = this.viewer.backLighting;

@@ -328,7 +328,7 @@ export function mountComparePage( app: HTMLElement ): void {
 
 		}
 
-		return { plan, first: fetchMapLevel( plan, 0, abort.signal ) };
+		return { plan, first: fetchMapLevel( plan, 0, abort.signal ), material: sample.material ?? null };
 
 	};
 
@@ -374,6 +374,7 @@ export function mountComparePage( app: HTMLElement ): void {
 
 			}
 
+			viewer.setMaterial( ready.material );
 			void load( panel, viewer, ready.plan, ready.first );
 
 		}

@@ -197,6 +197,8 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 
 	}
 
+	viewer.setMaterial( sample.material ?? null );
+
 	photoLight = ( light ) => {
 
 		// The capture frame is the world frame of the default view (the flat swatch head-on).

@@ -12,6 +12,7 @@ import { createCatalogueModel, type CatalogueModel, type ModelName } from './mod
 import { Flex } from './models/Flex.js';
 import { ClassicMaterial } from './shading/ClassicMaterial.js';
 import { ClothMaterial } from './shading/ClothMaterial.js';
+import { meanAlpha, resolveShading, type ShadingFit, type ShadingParams } from './shading/fittedMaterial.js';
 import { NormalsMaterial } from './shading/NormalsMaterial.js';
 import { maxSlantFor } from './state/backLighting.js';
 import { defaultViewState, type CameraPose, type ViewState } from './state/ViewState.js';
@@ -111,6 +112,10 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 	private state: ViewState;
 	private textures: { albedo: Texture; normal: Texture };
 	private mapsShown = false;
+	/** The sample's fitted shading (null: none), the mean of its gloss map, and what the shadings draw with. */
+	private shadingFit: ShadingFit | null = null;
+	private glossMean: number | null = null;
+	private readonly shading: ShadingParams = resolveShading( null, 'fixed', 40 );
 	private readonly anisotropy: number;
 	private readonly repeatMm = new Vector2( 100, 100 );
 
@@ -245,7 +250,7 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		lights.ambient = next.ambient;
 		lights.color.set( next.color );
 		this.lightsDirty = true;
-		this.materials.classic.uniforms.specularPower.value = next.power;
+		this.applyShading();
 		this.current.mesh.material = this.materials[ next.shading ];
 		lights.marker.visible = next.shading !== 'normals';
 		const flex = this.current.flex;
@@ -260,6 +265,30 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 
 		}
 		this.invalidate();
+
+	}
+
+	/** Sets the sample's fitted shading (GET /api/samples/{id}'s `material`; null: none, the fixed defaults). */
+	setMaterial( fit: ShadingFit | null ): void {
+
+		this.shadingFit = fit;
+		this.applyShading();
+		this.invalidate();
+
+	}
+
+	/** What the shadings draw with now (for tests and the page). */
+	shadingParams(): Readonly<ShadingParams> {
+
+		return this.shading;
+
+	}
+
+	private applyShading(): void {
+
+		resolveShading( this.shadingFit, this.state.material, this.state.power, this.shading );
+		this.materials.classic.setShading( this.shading, this.glossMean );
+		this.materials.cloth.setShading( this.shading );
 
 	}
 
@@ -336,7 +365,10 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		this.textures = { albedo, normal };
 		this.mapsShown = true;
 		this.repeatMm.set( repeatXMm, repeatYMm );
+		const image = normal.image as ( CanvasImageSource & { width: number; height: number } ) | null;
+		if ( image ) this.glossMean = meanAlpha( image ) ?? this.glossMean;
 		this.bindMaps();
+		this.applyShading();
 		if ( previous.albedo !== albedo ) previous.albedo.dispose();
 		if ( previous.normal !== normal ) previous.normal.dispose();
 		this.invalidate();

@@ -2,7 +2,7 @@ import { describe, expect, it } from 'vitest';
 
 import { MODEL_NAMES } from '../../src/viewer/models/catalogueModels.js';
 import {
-	FLEX_NAMES, LIGHT_KINDS, SHADINGS, SPIN_TARGETS, defaultViewState, parseViewState, serializeViewState,
+	FLEX_NAMES, LIGHT_KINDS, MATERIAL_SOURCES, SHADINGS, SPIN_TARGETS, defaultViewState, parseViewState, serializeViewState,
 	type ViewState,
 } from '../../src/viewer/state/ViewState.js';
 import { random } from './helpers.js';
@@ -33,6 +33,7 @@ function randomState( rnd: () => number, sparse: boolean ): ViewState {
 		ambient: maybe( rnd(), d.ambient ),
 		color: maybe( '#' + hex, d.color ),
 		power: maybe( 1 + rnd() * 999, d.power ),
+		material: maybe( pick( rnd, MATERIAL_SOURCES ), d.material ),
 		camera: maybe( { azimuth: rnd() * 360 - 180, elevation: rnd() * 178 - 89, distance: 1 + rnd() * 5000 }, d.camera ),
 		rotation: maybe( [ q[ 0 ] / n, q[ 1 ] / n, q[ 2 ] / n, q[ 3 ] / n ] as [ number, number, number, number ], d.rotation ),
 		spin: maybe( pick( rnd, SPIN_TARGETS ), d.spin ),
@@ -58,6 +59,7 @@ function expectSameUpToRounding( actual: ViewState, expected: ViewState ): void 
 	expect( actual.spin ).toBe( expected.spin );
 	expect( actual.inertia ).toBe( expected.inertia );
 	expect( actual.flex ).toBe( expected.flex );
+	expect( actual.material ).toBe( expected.material );
 	expect( actual.color ).toBe( expected.color );
 	expect( actual.tilt ).toBeGreaterThanOrEqual( 0 );
 	expect( actual.tilt ).toBeLessThan( 360 );
@@ -94,7 +96,7 @@ describe( 'ViewState', () => {
 		const d = defaultViewState();
 		expect( d ).toEqual( {
 			model: 'swatch', shading: 'classic', light: 'dir', tilt: 0, slant: 45, lightDistance: 600,
-			intensity: 1, ambient: 0.15, color: '#ffffff', power: 40, camera: null, rotation: [ 0, 0, 0, 1 ],
+			intensity: 1, ambient: 0.15, color: '#ffffff', power: 40, material: 'fitted', camera: null, rotation: [ 0, 0, 0, 1 ],
 			spin: 'none', inertia: true, flex: 'none',
 		} );
 		expect( parseViewState( '' ) ).toEqual( { state: d, problems: [] } );
@@ -115,12 +117,12 @@ describe( 'ViewState', () => {
 
 		const { state, problems } = parseViewState(
 			'?model=drape&shading=cloth&light=point&tilt=-30&slant=60.5&dist=800&intensity=2.5&ambient=0.3'
-			+ '&color=FF8800&power=120&cam=30,-10,450&rot=0,2,0,0&spin=camera&inertia=off&flex=sway',
+			+ '&color=FF8800&power=120&material=fixed&cam=30,-10,450&rot=0,2,0,0&spin=camera&inertia=off&flex=sway',
 		);
 		expect( problems ).toEqual( [] );
 		expect( state ).toEqual( {
 			model: 'drape', shading: 'cloth', light: 'point', tilt: 330, slant: 60.5, lightDistance: 800,
-			intensity: 2.5, ambient: 0.3, color: '#ff8800', power: 120,
+			intensity: 2.5, ambient: 0.3, color: '#ff8800', power: 120, material: 'fixed',
 			camera: { azimuth: 30, elevation: - 10, distance: 450 }, rotation: [ 0, 1, 0, 0 ],
 			spin: 'camera', inertia: false, flex: 'sway',
 		} );

@@ -1,3 +1,5 @@
+import type { ShadingFit } from '../shading/fittedMaterial.js';
+
 /** The parts of GET /api/samples/{id} that the viewer and the sample page read. */
 export interface FileLink {
 	url: string;
@@ -24,6 +26,8 @@ export interface SampleRecord {
 	repeat: { x_mm: number | null; y_mm: number | null } | null;
 	colour: { family: string | null; dominant: { hex: string; weight: number }[] };
 	files: Record<string, FileLink>;
+	/** The shading parameters fitted at ingest (absent or null: none). */
+	material?: ShadingFit | null;
 }
 
 /** One map at its sizes, smallest first (the last is full resolution). */

@@ -1,5 +1,6 @@
 import { Color, DoubleSide, ShaderMaterial, Texture, Vector2, Vector4 } from 'three';
 
+import type { ShadingParams } from './fittedMaterial.js';
 import { NORMAL_VARIANCE_GLSL } from './normalVariance.js';
 import { MAPPED_NORMAL_GLSL, TANGENT_FRAME_VARYINGS, TANGENT_FRAME_VERTEX_SHADER } from './tangentFrame.js';
 
@@ -27,6 +28,7 @@ const fragmentShader = /* glsl */`
 	uniform float ambient;
 	uniform float specularPower;
 	uniform float specularStrength;
+	uniform vec2 glossMix; // the gloss map's part in the specular weight: glossMix.x + glossMix.y · gloss
 
 	${ TANGENT_FRAME_VARYINGS }
 	${ MAPPED_NORMAL_GLSL }
@@ -39,7 +41,7 @@ const fragmentShader = /* glsl */`
 
 		vec4 normalTexel = texture2D( normalMap, vUv );
 		vec3 tangentNormal = normalTexel.xyz * 2.0 - 1.0;
-		float gloss = normalTexel.a;
+		float gloss = glossMix.x + glossMix.y * normalTexel.a;
 		// Toksvig: where the relief under a pixel varies, the filtered (mipmapped) normal is shorter than
 		// one; that lost length is the normals' spread, which widens and dims the highlight, so a far
 		// swatch shows the average of its highlights instead of sparkling.
@@ -105,8 +107,26 @@ export class ClassicMaterial extends ShaderMaterial {
 				ambient: { value: options.ambient ?? 0.15 },
 				specularPower: { value: options.specularPower ?? 40 },
 				specularStrength: { value: options.specularStrength ?? 0.6 },
+				glossMix: { value: new Vector2( 0, 1 ) },
 			},
 		} );
+
+	}
+
+	/**
+	 * Draws with these parameters (the sample's fitted ones or the fixed defaults): the weight and power of
+	 * the highlight, the gloss map scaling it per pixel — as it is for the fixed weight, divided by its mean
+	 * `glossMean` for a fitted weight (the fit gives the sample's mean), or not at all when the map is blank.
+	 */
+	setShading( params: ShadingParams, glossMean: number | null ): this {
+
+		this.uniforms.specularStrength.value = params.specularWeight;
+		this.uniforms.specularPower.value = params.power;
+		const mix = this.uniforms.glossMix.value as Vector2;
+		if ( ! params.glossNormalised ) mix.set( 0, 1 );
+		else if ( glossMean !== null && glossMean > 1 / 255 ) mix.set( 0, 1 / glossMean );
+		else mix.set( 1, 0 );
+		return this;
 
 	}
 

@@ -1,5 +1,6 @@
 import { Color, DoubleSide, MeshPhysicalMaterial, Texture } from 'three';
 
+import type { ShadingParams } from './fittedMaterial.js';
 import { NORMAL_VARIANCE_GLSL } from './normalVariance.js';
 
 export interface ClothMaterialOptions {
@@ -45,6 +46,24 @@ export class ClothMaterial extends MeshPhysicalMaterial {
 			alphaTest: 0.5,
 		} );
 		this.glossUniform = { value: options.glossEffect ?? 0.55 };
+
+	}
+
+	/**
+	 * Draws with these parameters (the sample's fitted ones or the fixed defaults): roughness from the
+	 * highlight's power, its weight as the Fresnel scale, the anisotropy (strength and direction in the
+	 * uv tangent frame: the capture's +x is +u) and the sheen's colour and roughness.
+	 */
+	setShading( params: ShadingParams ): this {
+
+		this.roughness = params.roughness;
+		this.specularIntensity = params.specularIntensity;
+		this.anisotropy = params.anisotropy;
+		this.anisotropyRotation = params.anisotropyRotation;
+		this.sheen = params.sheen;
+		this.sheenColor.setRGB( params.sheenColor[ 0 ], params.sheenColor[ 1 ], params.sheenColor[ 2 ] );
+		this.sheenRoughness = params.sheenRoughness;
+		return this;
 
 	}
 

@@ -20,7 +20,8 @@ import { MODEL_NAMES, type ModelName } from '../models/catalogueModels.js';
  * | `intensity` | intensity       | [0, 20]                                               |
  * | `ambient`   | ambient         | [0, 1]                                                |
  * | `color`     | color           | hex rrggbb (or rgb), with or without '#': ff8800      |
- * | `power`     | power           | [1, 1000]                                             |
+ * | `power`     | power           | [1, 1000]; other than 40 it overrides the fitted power |
+ * | `material`  | material        | fitted, fixed                                         |
  * | `cam`       | camera          | azimuth,elevation,distance (degrees, degrees, mm)     |
  * | `rot`       | rotation        | x,y,z,w (a quaternion; normalised)                    |
  * | `spin`      | spin            | none, model, camera, light                            |
@@ -38,6 +39,10 @@ export const SPIN_TARGETS = [ 'none', 'model', 'camera', 'light' ] as const;
 export type SpinTarget = typeof SPIN_TARGETS[ number ];
 
 export const FLEX_NAMES = [ 'none', 'wave', 'sway' ] as const;
+
+/** fitted: the sample's measured shading parameters (where it has them); fixed: the viewer's own defaults. */
+export const MATERIAL_SOURCES = [ 'fitted', 'fixed' ] as const;
+export type MaterialSource = typeof MATERIAL_SOURCES[ number ];
 export type FlexName = typeof FLEX_NAMES[ number ];
 
 /** Where the camera is: it looks at the origin with world +y up. */
@@ -66,8 +71,10 @@ export interface ViewState {
 	ambient: number;
 	/** Light colour, '#rrggbb' (lower case). */
 	color: string;
-	/** Blinn-Phong specular exponent, in [1, 1000]. */
+	/** Blinn-Phong specular exponent, in [1, 1000]; the default (40) gives way to the sample's fitted power. */
 	power: number;
+	/** Whether the shadings use the sample's fitted material or the fixed defaults. */
+	material: MaterialSource;
 	/** null: the model's default framing. */
 	camera: CameraPose | null;
 	/** Model orientation quaternion x, y, z, w (unit length). */
@@ -109,6 +116,7 @@ export function defaultViewState(): ViewState {
 		ambient: 0.15,
 		color: '#ffffff',
 		power: 40,
+		material: 'fitted',
 		camera: null,
 		rotation: [ 0, 0, 0, 1 ],
 		spin: 'none',
@@ -130,6 +138,7 @@ const PARAM = {
 	ambient: 'ambient',
 	color: 'color',
 	power: 'power',
+	material: 'material',
 	camera: 'cam',
 	rotation: 'rot',
 	spin: 'spin',
@@ -298,6 +307,7 @@ export function parseViewState( query: string | URLSearchParams ): { state: View
 	state.intensity = readNumber( PARAM.intensity, 'a light intensity', R.intensity, state.intensity );
 	state.ambient = readNumber( PARAM.ambient, 'an ambient level', R.ambient, state.ambient );
 	state.power = readNumber( PARAM.power, 'a specular exponent', R.power, state.power );
+	state.material = readChoice( PARAM.material, MATERIAL_SOURCES, 'a material source', state.material );
 
 	const colorText = params.get( PARAM.color );
 	if ( colorText !== null ) {
@@ -402,6 +412,7 @@ export function serializeViewState( state: ViewState, into: URLSearchParams = ne
 	write( PARAM.ambient, level( state.ambient ), level( defaults.ambient ) );
 	write( PARAM.color, hex( state.color ), hex( defaults.color ) );
 	write( PARAM.power, formatNumber( state.power, DECIMALS.power ), formatNumber( defaults.power, DECIMALS.power ) );
+	write( PARAM.material, state.material, defaults.material );
 
 	const camera = state.camera;
 	if ( camera === null ) {
