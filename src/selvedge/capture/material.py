@@ -61,11 +61,15 @@ from scipy import optimize, stats
 
 __all__ = [
     "MODEL",
+    "PhotoCheck",
     "ShadingFit",
     "anisotropic_exponent",
     "charlie_sheen",
     "fit_shading",
     "fit_shading_pixels",
+    "photo_check",
+    "refine_capture_normals",
+    "refine_normals",
     "shininess_roughness",
     "specular_lobe",
 ]
@@ -1089,6 +1093,100 @@ def fit_capture(spec, maps_dir, *, srgb: bool, max_pixels: int = 4000, joint: bo
     max_pixels : int
         Pixels the fit uses, on a regular grid over the swatch.
     """
+    observations, directions, normals, rho, _, _ = _capture_pixels(spec, maps_dir, srgb=srgb, max_pixels=max_pixels)
+    return fit_shading_pixels(observations, directions, normals, rho, joint=joint)
+
+
+def refine_capture_normals(spec, maps_dir, fit: ShadingFit, *, srgb: bool, chunk: int = 16384) -> np.ndarray:
+    """Every pixel's normal re-solved under the capture's fitted lobes (:func:`refine_normals` on a capture folder).
+
+    The photographs are linearised as :func:`fit_capture` does; returns (H, W, 3) unit normals, NaN where
+    ``normal.png`` has none (and the stored normals wherever a pixel has too few usable observations).
+    """
+    observations, directions, normals, rho, index, (rows, cols) = _capture_pixels(spec, maps_dir, srgb=srgb,
+                                                                                  max_pixels=None)
+    refined = np.full((rows * cols, 3), np.nan)
+    for start in range(0, index.size, int(chunk)):
+        part = slice(start, start + int(chunk))
+        L = directions if directions.ndim == 2 else directions[:, part]
+        refined[index[part]] = refine_normals(observations[:, part], L, normals[part], rho[part], fit)[0]
+    return refined.reshape(rows, cols, 3)
+
+
+def refine_normals(
+    observations: np.ndarray,
+    lights: np.ndarray,
+    normals: np.ndarray,
+    albedo: np.ndarray,
+    fit: ShadingFit,
+    *,
+    saturation: float | None = None,
+    min_shading: float = 0.05,
+    search: float = 32.0,
+    iterations: int = 4,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-pixel normals and albedo re-solved with a fit's lobes in the model (the lobes held fixed).
+
+    Photometric stereo explains a highlight or a sheen by tilting the normal toward the light that shows
+    it; with the lobes predicted, each pixel's normal (two tangent angles) and albedo (per channel) are
+    fitted to ``ρ max(0, l·n) + [l·n > 0] (s B + c S)`` (the module's model) by Gauss–Newton, each pixel
+    accepting only steps that lower its own residual.  Where a highlight is strong the cost has several
+    minima, so each pixel starts from the best of a cap of normals within ``search`` degrees of the one
+    given (each with its least-squares albedo).
+
+    Parameters
+    ----------
+    observations : ndarray, shape (K, P) or (K, P, C)
+        Linear intensities divided by each light's intensity.
+    lights : ndarray, shape (K, 3) or (K, P, 3)
+        Unit vectors toward the lights.
+    normals : ndarray, shape (P, 3)
+        Starting normals (e.g. photometric stereo's); NaN rows are left NaN.
+    albedo : ndarray, shape (P,) or (P, C)
+    fit : ShadingFit
+        The lobes (e.g. :func:`fit_shading`'s with ``joint=True``).
+    saturation, min_shading
+        As in :func:`fit_shading`.
+    search : float
+        Half-angle in degrees of the cap of starting normals (0: start from the normals given).
+    iterations : int
+        Gauss–Newton iterations.
+
+    Returns
+    -------
+    normals : ndarray, shape (P, 3)
+    albedo : ndarray, shape (P, C)
+
+    Raises
+    ------
+    ValueError
+        Shapes that disagree (the message names them).
+    """
+    obs = np.asarray(observations, np.float64)
+    if obs.ndim == 2:
+        obs = obs[..., None]
+    if obs.ndim != 3:
+        raise ValueError(f"observations must have shape (K, P) or (K, P, C), got {obs.shape}; flatten the images")
+    K, P, C = obs.shape
+    L = np.asarray(lights, np.float64)
+    if L.shape not in ((K, 3), (K, P, 3)):
+        raise ValueError(f"lights must have shape (K, 3) = ({K}, 3) or (K, P, 3), got {L.shape}")
+    n = np.asarray(normals, np.float64)
+    if n.shape != (P, 3):
+        raise ValueError(f"normals must have shape (P, 3) = ({P}, 3), got {n.shape}")
+    rho = np.asarray(albedo, np.float64).reshape(P, -1)
+    if rho.shape[1] == 1 and C > 1:
+        rho = np.repeat(rho, C, axis=1)
+    if rho.shape != (P, C):
+        raise ValueError(f"albedo must have shape (P, C) = ({P}, {C}) or (P,), got {np.asarray(albedo).shape}")
+    Lp = np.broadcast_to(_unit(L)[:, None, :] if L.ndim == 2 else _unit(L), (K, P, 3))
+    return _refine_pixels(obs, Lp, n, rho, fit, saturation=saturation, min_shading=min_shading,
+                          iterations=iterations, search=search)
+
+
+def _capture_pixels(spec, maps_dir, *, srgb: bool, max_pixels: int | None):
+    """A capture's linear observations at the fit's pixels (all of the swatch's with ``max_pixels`` None):
+    (observations (K, P, C), lights (K, 3) or (K, P, 3), normals (P, 3), albedo (P, C), index, (H, W))."""
     import json
     from pathlib import Path
 
@@ -1109,7 +1207,7 @@ def fit_capture(spec, maps_dir, *, srgb: bool, max_pixels: int = 4000, joint: bo
         mask = albedo8[..., 3] > 0
     region = np.ones((rows, cols), bool) if mask is None else mask
     index = np.flatnonzero(region.ravel() & np.isfinite(normals.reshape(-1, 3)).all(axis=1))
-    if index.size > max_pixels:
+    if max_pixels is not None and index.size > max_pixels:
         index = index[np.linspace(0, index.size - 1, int(max_pixels)).round().astype(np.int64)]
     lights = validate_lights(spec.directions, names=spec.names)
     illumination = _illumination(spec, lights, rows, cols)
@@ -1137,4 +1235,168 @@ def fit_capture(spec, maps_dir, *, srgb: bool, max_pixels: int = 4000, joint: bo
     rho = albedo.reshape(rows * cols, 3)[index]
     if channels == 1:
         rho = rho.mean(axis=1, keepdims=True)
-    return fit_shading_pixels(observations, directions, normals.reshape(-1, 3)[index], rho, joint=joint)
+    return observations, directions, normals.reshape(-1, 3)[index], rho, index, (rows, cols)
+
+
+# ------------------------------------------------------------------------------------- the photo check
+
+
+@dataclass(frozen=True)
+class PhotoCheck:
+    """The sample page's photo check of one photograph, as :func:`photo_check` computes it.
+
+    Attributes
+    ----------
+    fitted_mean, fitted_rms : float or None
+        Mean and RMS of |photo − re-render| with the fitted material, % of the photo's mean luminance;
+        None without a fit.
+    fitted_gain : float or None
+        The exposure fitted to the photo for that re-render.
+    fixed_mean, fixed_rms : float
+        The same with the fixed parameters (Blinn-Phong power 40 × the gloss map).
+    fixed_gain, fixed_level : float
+        Their exposure and highlight level, both fitted to the photo.
+    """
+
+    fitted_mean: float | None
+    fitted_rms: float | None
+    fitted_gain: float | None
+    fixed_mean: float
+    fixed_rms: float
+    fixed_gain: float
+    fixed_level: float
+
+
+def _srgb_decode8(values: np.ndarray) -> np.ndarray:
+    c = np.arange(256) / 255.0
+    table = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return table[values]
+
+
+def _gpu_output8(linear: np.ndarray) -> np.ndarray:
+    """three.js's sRGB output (``sRGBTransferOETF``, clamped) written to an 8-bit canvas, then read back."""
+    v = np.clip(linear.astype(np.float32), 0.0, None)
+    encoded = np.where(v <= 0.0031308, v * 12.92, np.power(v, np.float32(0.41666)) * 1.055 - 0.055)
+    return np.round(np.clip(encoded, 0.0, 1.0) * 255.0).astype(np.uint8)
+
+
+def _photo_compare(photo_linear, render8, highlight8):
+    """photoCheck.ts's compare(): gain (and highlight level), mean and RMS % of the photo's mean."""
+    weights = np.array([0.2126, 0.7152, 0.0722])
+    yp = photo_linear @ weights
+    render = _srgb_decode8(render8)
+    yd = render @ weights
+    yh = _srgb_decode8(highlight8[..., 0]) if highlight8 is not None else np.zeros_like(yd)
+    pd, dd, ph, hh, dh = (float(np.sum(a * b)) for a, b in ((yp, yd), (yd, yd), (yp, yh), (yh, yh), (yd, yh)))
+    gain, level = (pd / dd if dd > 0 else 1.0), 0.0
+    determinant = dd * hh - dh * dh
+    if highlight8 is not None and determinant > 1e-12 * dd * hh:
+        g, lv = (pd * hh - ph * dh) / determinant, (ph * dd - pd * dh) / determinant
+        if lv > 0 and g > 0:
+            gain, level = g, lv
+    scaled = gain * render + level * yh[..., None]
+    error = np.abs(photo_linear - scaled)
+    photo_mean = float(yp.mean())
+    if photo_mean <= 0:
+        return gain, level, 0.0, 0.0
+    return gain, level, 100.0 * float(error.mean()) / photo_mean, 100.0 * float(np.sqrt((error**2).mean())) / photo_mean
+
+
+def photo_check(
+    photo: np.ndarray,
+    albedo: np.ndarray,
+    normal: np.ndarray,
+    light,
+    fit: ShadingFit | dict | None = None,
+    *,
+    power: float = 40.0,
+) -> PhotoCheck:
+    """The sample page's check of one photograph, computed as its shader and script compute it.
+
+    The flat swatch is re-rendered head-on under the photograph's light (directional, no ambient) from
+    the web maps, in linear light, written as 8-bit sRGB and read back, as the browser does, two ways:
+    with the fitted material (Lambert + the fit's specular lobe and sheen, :func:`specular_lobe` and
+    :func:`charlie_sheen`; one exposure gain fitted by least squares on linear luminance) and with the
+    fixed parameters (Lambert + ``gloss · max(0, n·h)^power``, gain and highlight level fitted).  The
+    difference is the per-channel mean (and RMS) of |photo − scaled render| in linear light, in % of the
+    photo's mean luminance (``web/src/sample/photoCheck.ts``).
+
+    Parameters
+    ----------
+    photo : ndarray, shape (H, W, 3), uint8
+        The photograph's web copy (sRGB), decoded.
+    albedo : ndarray, shape (H, W, 3) or (H, W, 4), uint8
+        The web albedo (sRGB reflectance; alpha ignored).
+    normal : ndarray, shape (H, W, 4), uint8
+        The web normal map: RGB = (n + 1) / 2, alpha = gloss.
+    light : array_like, shape (3,)
+        Direction toward the photograph's light (capture frame).
+    fit : ShadingFit or its ``to_dict()``, optional
+        The sample's fitted material; None (or a fit without lobes): no fitted figures.
+    power : float
+        The fixed Blinn-Phong power.
+
+    Returns
+    -------
+    PhotoCheck
+
+    Raises
+    ------
+    ValueError
+        Images of other shapes or sizes than each other (resize the maps to the photograph first).
+    """
+    photo = np.asarray(photo)
+    albedo = np.asarray(albedo)
+    normal = np.asarray(normal)
+    if photo.ndim != 3 or photo.shape[2] != 3 or photo.dtype != np.uint8:
+        raise ValueError(f"photo must be an (H, W, 3) uint8 sRGB image, got {photo.shape} {photo.dtype}")
+    if albedo.shape[:2] != photo.shape[:2] or albedo.ndim != 3 or albedo.shape[2] not in (3, 4):
+        raise ValueError(f"albedo must be (H, W, 3 or 4) = {photo.shape[:2]} like the photo, got {albedo.shape}; "
+                         "resize the web maps to the photograph")
+    if normal.shape != (*photo.shape[:2], 4):
+        raise ValueError(f"normal must be (H, W, 4) = ({photo.shape[0]}, {photo.shape[1]}, 4), got {normal.shape}")
+    direction = np.asarray(light, np.float64).reshape(3)
+    direction = (direction / np.linalg.norm(direction)).astype(np.float32)
+    texel = normal.astype(np.float32) / 255.0
+    n = texel[..., :3] * 2.0 - 1.0
+    n /= np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-12)
+    gloss = texel[..., 3]
+    rho = _srgb_decode8(albedo[..., :3]).astype(np.float32)
+    ndotl = n @ direction
+    diffuse = np.maximum(ndotl, 0.0)
+    half = direction + np.array([0.0, 0.0, 1.0], np.float32)
+    half = half / np.linalg.norm(half)
+    ndoth = n @ half
+    highlight = np.where(diffuse > 0, gloss * np.power(np.maximum(ndoth, 0.0), np.float32(power)), 0.0)
+    photo_linear = _srgb_decode8(photo)
+    base = rho * diffuse[..., None]
+    fixed = _photo_compare(photo_linear, _gpu_output8(base), _gpu_output8(np.repeat(highlight[..., None], 3, -1)))
+
+    if isinstance(fit, ShadingFit):
+        fit = fit.to_dict()
+    specular = float(fit.get("specular") or 0.0) if fit else 0.0
+    shininess = fit.get("shininess") if fit else None
+    sheen_roughness = fit.get("sheen_roughness") if fit else None
+    colour = np.asarray(fit.get("sheen_colour") or (0.0, 0.0, 0.0), np.float32) if fit else np.zeros(3, np.float32)
+    has_specular = specular > 0 and shininess is not None
+    has_sheen = sheen_roughness is not None and float(colour.max()) > 0
+    fitted = None
+    if has_specular or has_sheen:
+        render = base.copy()
+        lit = diffuse > 0
+        if has_specular:
+            assert fit is not None
+            strength = float(fit.get("anisotropy") or 0.0)
+            angle = fit.get("anisotropy_angle")
+            lobe = specular_lobe(n, half, shininess=float(shininess), anisotropy=strength if angle is not None else 0.0,
+                                 anisotropy_angle=float(angle or 0.0))
+            render += np.where(lit, np.float32(specular) * lobe, 0.0)[..., None]
+        if has_sheen:
+            sheen = charlie_sheen(ndoth, ndotl, n[..., 2], roughness=float(sheen_roughness))
+            render += np.where(lit, sheen, 0.0)[..., None] * colour
+        fitted = _photo_compare(photo_linear, _gpu_output8(render), None)
+    return PhotoCheck(
+        fitted_mean=None if fitted is None else fitted[2], fitted_rms=None if fitted is None else fitted[3],
+        fitted_gain=None if fitted is None else fitted[0],
+        fixed_mean=fixed[2], fixed_rms=fixed[3], fixed_gain=fixed[0], fixed_level=fixed[1],
+    )

@@ -135,9 +135,7 @@ def build_derivatives(maps_dir: Path) -> tuple[list[StoredFile], dict[str, Any]]
     # reflectance itself (navy stays navy), so the web derivatives undo that scale.
     scale = record["maps"]["albedo.png"]["scale"]
     linear = encoding.srgb_to_linear(albedo8[..., :3] / 255.0) / scale
-    reflectance8 = encoding.linear_to_srgb8(linear)
-    if albedo8.shape[2] == 4:
-        reflectance8 = np.dstack([reflectance8, albedo8[..., 3]])
+    reflectance8 = _reflectance8(albedo8, scale)
     normal_web = web.web_normal(normal16, gloss8)
     albedo_web = web.web_albedo(reflectance8)
     files += [_png("web/normal", normal_web), _png("web/albedo", albedo_web)]
@@ -192,6 +190,33 @@ def build_derivatives(maps_dir: Path) -> tuple[list[StoredFile], dict[str, Any]]
     facts["size_px"] = (w, h)
     files += download_files(maps_dir, facts)  # the per-map files at each resolution, so sizes are known
     return files, facts
+
+
+def _reflectance8(albedo8: np.ndarray, scale: float) -> np.ndarray:
+    """The web albedo's sRGB reflectance: albedo.png with its display scale undone (alpha kept)."""
+    linear = encoding.srgb_to_linear(albedo8[..., :3] / 255.0) / scale
+    reflectance8 = encoding.linear_to_srgb8(linear)
+    if albedo8.shape[2] == 4:
+        reflectance8 = np.dstack([reflectance8, albedo8[..., 3]])
+    return reflectance8
+
+
+def photo_check_inputs(spec, maps_dir: Path, *, srgb: bool) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """What the sample page's photo check reads, made as ingest makes it: the photographs' web copies
+    (sRGB JPEGs, decoded), the web albedo (RGBA) and the web normal map (RGBA, gloss in alpha), for
+    :func:`selvedge.capture.material.photo_check`."""
+    maps_dir = Path(maps_dir)
+    record = json.loads((maps_dir / "capture.json").read_text())
+    albedo_web = web.web_albedo(_reflectance8(read_image(maps_dir / "albedo.png", keep_alpha=True),
+                                              record["maps"]["albedo.png"]["scale"]))
+    normal_web = web.web_normal(read_image(maps_dir / "normal.png"), read_image(maps_dir / "gloss.png"))
+    photos = []
+    for path in spec.images:
+        data = _jpeg("photo", web.photo_for_web(read_image(path), srgb=srgb)).data
+        assert data is not None
+        decoded = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
+        photos.append(np.ascontiguousarray(decoded[..., ::-1]))
+    return photos, albedo_web, normal_web
 
 
 def _photo_files(spec, srgb: bool) -> list[StoredFile]:
@@ -274,6 +299,28 @@ def ingest_capture(
     return stored
 
 
+def store_refined_normals(spec, maps_dir: Path, fit, srgb: bool) -> dict[str, Any]:
+    """Replace ``normal.png`` by the normals re-solved under the fitted lobes; what changed, for capture.json.
+
+    Photometric stereo tilts a normal toward the light whose highlight (or sheen) it sees; with the lobes
+    in the model the normals are closer to the surface's (tests/capture/test_material.py measures it on
+    synthetic captures against their ground truth). The height map stays the photometric-stereo one.
+    """
+    from selvedge.capture.material import refine_capture_normals
+    from selvedge.maps.io import write_png
+
+    before = encoding.decode_normals(read_image(maps_dir / "normal.png", max_pixels=None))
+    refined = refine_capture_normals(spec, maps_dir, fit, srgb=srgb)
+    keep = np.isfinite(refined).all(axis=2)
+    normals = np.where(keep[..., None], refined, before)
+    valid = np.isfinite(normals).all(axis=2)
+    write_png(maps_dir / "normal.png", encoding.encode_normals(np.nan_to_num(normals), mask=valid))
+    both = keep & np.isfinite(before).all(axis=2)
+    change = np.degrees(np.arccos(np.clip(np.sum(normals[both] * before[both], axis=1), -1.0, 1.0)))
+    return {"by": "the shading fit's lobes (selvedge.capture.material.refine_normals)",
+            "pixels": int(both.sum()), "mean_change_deg": float(change.mean()) if change.size else 0.0}
+
+
 def _record_shading(spec, maps_dir: Path, srgb: bool) -> str | None:
     """Fit the sample's shading parameters (:func:`selvedge.capture.material.fit_capture`) into capture.json.
 
@@ -287,7 +334,10 @@ def _record_shading(spec, maps_dir: Path, srgb: bool) -> str | None:
     warning = None
     try:
         with np.errstate(all="ignore"):
-            record["material"] = fit_capture(spec, maps_dir, srgb=srgb).to_dict()
+            fit = fit_capture(spec, maps_dir, srgb=srgb)
+            record["material"] = fit.to_dict()
+            if fit.specular > 0 or fit.sheen_roughness is not None:
+                record["normals_refined"] = store_refined_normals(spec, maps_dir, fit, srgb)
     except ValueError as exc:
         record["material"] = None
         warning = f"no shading parameters (specular, sheen, anisotropy) were fitted: {exc}"
