@@ -1,4 +1,5 @@
-"""The sample page's further sections: all metadata, map previews, similar strips, the photo check."""
+"""The sample page's further sections: all metadata, map previews, similar strips, the photo check (with the
+fixed parameters and, on a glossy satin uploaded for the test, with its fitted material)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,11 @@ import cv2
 import numpy as np
 import pytest
 
+from selvedge.capture.material import photo_check
+from selvedge.catalogue.photocheck import GLOSSY_SATIN
+from selvedge.synth import default_lights, synthesize
+
+from ..server.zips import zip_capture
 from .conftest import luminance
 
 
@@ -109,3 +115,88 @@ def test_photo_check_matches_the_photographs(viewer, site):
     assert enlarged.bounding_box()["width"] == pytest.approx(2 * box["width"], abs=1)
     dialog.get_by_role("button", name="Close").click()
     assert not dialog.evaluate("(d) => d.open")
+
+
+# --------------------------------------------------------------- the fitted material
+
+
+def _image(site, url: str, flags: int) -> np.ndarray:
+    data = site.client.get(url).content
+    image = cv2.imdecode(np.frombuffer(data, np.uint8), flags)
+    assert image is not None
+    return np.ascontiguousarray(image[..., 2::-1] if image.shape[2] == 3 else image[..., [2, 1, 0, 3]])
+
+
+@pytest.fixture(scope="module")
+def glossy(site, tmp_path_factory):
+    """A glossy, anisotropic satin with a sheen, ingested through the API (and deleted afterwards)."""
+    base = tmp_path_factory.mktemp("glossy")
+    folder = synthesize(base / "capture", kind="satin", size=(256, 256), colours=["d8c08f"], seed=3,
+                        lights=default_lights(8, slant=45.0), cast_shadows=True, noise=0.001, **GLOSSY_SATIN)
+    archive = zip_capture(folder, base / "capture.zip")
+    headers = {"Authorization": f"Bearer {site.token}"}
+    response = site.client.post("/api/samples", files={"file": ("capture.zip", archive.read_bytes(), "application/zip")},
+                                data={"name": "Glossy satin"}, headers=headers, timeout=300.0)
+    assert response.status_code in (200, 201), response.text
+    sample = response.json()["data"]
+    try:
+        yield site.client.get(f"/api/samples/{sample['id']}").json()["data"]
+    finally:
+        site.client.delete(f"/api/samples/{sample['id']}", headers=headers)
+
+
+def test_glossy_sample_carries_its_fitted_material(glossy):
+    material = glossy["material"]
+    assert material["specular"] == pytest.approx(GLOSSY_SATIN["specular"], rel=0.1)
+    assert material["shininess"] == pytest.approx(GLOSSY_SATIN["shininess"], rel=0.1)
+    assert material["anisotropy"] == pytest.approx(GLOSSY_SATIN["anisotropy"], rel=0.1)
+    assert material["sheen_roughness"] == pytest.approx(GLOSSY_SATIN["sheen_roughness"], rel=0.1)
+
+
+def test_viewer_draws_with_the_fitted_material_unless_told_otherwise(viewer, glossy):
+    material = glossy["material"]
+    shading = viewer.open(glossy["id"]).page.evaluate("() => window.selvedgeViewer.shading()")
+    assert shading["fitted"] and shading["power"] == pytest.approx(material["shininess"])
+    assert shading["specularWeight"] == pytest.approx(material["specular"])
+    assert shading["anisotropy"] == pytest.approx(material["anisotropy"])
+    assert shading["sheenColor"] == pytest.approx(material["sheen_colour"])
+    # An explicit power wins; material=fixed is the viewer's own defaults.
+    shading = viewer.open(glossy["id"], power=120).page.evaluate("() => window.selvedgeViewer.shading()")
+    assert shading["power"] == 120 and shading["specularWeight"] == pytest.approx(material["specular"])
+    shading = viewer.open(glossy["id"], material="fixed").page.evaluate("() => window.selvedgeViewer.shading()")
+    assert not shading["fitted"] and shading["power"] == 40 and shading["specularWeight"] == 0.6
+
+
+def test_photo_check_shows_both_figures_and_the_fitted_one_is_lower(viewer, site, glossy):
+    page = viewer.open(glossy["id"]).page
+    section = page.locator(".photo-check")
+    section.scroll_into_view_if_needed()
+    albedo = _image(site, glossy["files"]["web/albedo"]["url"], cv2.IMREAD_UNCHANGED)
+    normal = _image(site, glossy["files"]["web/normal"]["url"], cv2.IMREAD_UNCHANGED)
+    lights = glossy["capture"]["lights"]
+    fitted, fixed = [], []
+    for k, light in enumerate(lights):
+        if k:
+            section.locator('select[name="photo"]').select_option(str(k))
+        page.wait_for_function("(k) => document.querySelector('.photo-check').dataset.photoCheck === 'ready'"
+                               " && document.querySelector('.photo-check-numbers').dataset.photo === String(k)", arg=k)
+        numbers = page.locator(".photo-check-numbers")
+        text = numbers.inner_text()
+        assert "Fitted material" in text and "Fixed parameters" in text, text
+        assert numbers.get_attribute("data-shown") == "fitted"
+        assert numbers.get_attribute("data-mean") == numbers.get_attribute("data-mean-fitted")
+        fitted.append(float(numbers.get_attribute("data-mean-fitted")))
+        fixed.append(float(numbers.get_attribute("data-mean-fixed")))
+        # The page's figures are the Python photo check's (the same shader numerics).
+        photo = _image(site, glossy["files"][f"photo/web/{k:02d}"]["url"], cv2.IMREAD_COLOR)
+        expected = photo_check(photo, albedo, normal, light["direction"], glossy["material"])
+        assert fitted[-1] == pytest.approx(expected.fitted_mean, abs=0.3)
+        assert fixed[-1] == pytest.approx(expected.fixed_mean, abs=0.3)
+    assert np.mean(fitted) < np.mean(fixed), (fitted, fixed)
+    assert min(f - x for f, x in zip(fitted, fixed, strict=True)) < -3.0  # some lights show the anisotropic highlight clearly
+
+    # Picking the fixed parameters shows their figure and images.
+    section.get_by_label("the fixed parameters").check()
+    numbers = page.locator(".photo-check-numbers")
+    assert numbers.get_attribute("data-shown") == "fixed"
+    assert numbers.get_attribute("data-mean") == numbers.get_attribute("data-mean-fixed")

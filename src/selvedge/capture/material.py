@@ -46,6 +46,8 @@ B. Walter, S. Marschner, H. Li and K. Torrance, "Microfacet models for
 refraction through rough surfaces", EGSR 2007.
 G. H. Golub and V. Pereyra, "Separable nonlinear least squares: the variable
 projection method and its applications", Inverse Problems 19(2), 2003.
+B. Triggs, P. McLauchlan, R. Hartley and A. Fitzgibbon, "Bundle adjustment — a modern synthesis",
+Vision Algorithms: Theory and Practice, 2000.
 Khronos, ``KHR_materials_sheen``, ``KHR_materials_anisotropy`` and
 ``KHR_materials_specular`` glTF extensions.
 """
@@ -775,7 +777,7 @@ def _joint_fit(obs, L, n, rho, *, rounds, saturation, min_shading, significance,
     obs_s, n_s, rho_s = obs[:, sub], n[sub], rho[sub]
     L_s = L if L.ndim == 2 else L[:, sub]
     Lp_s = Lp[:, sub]
-    best = (np.inf, None)
+    best: tuple[float, tuple[float, ...] | None] = (np.inf, None)
     shapes = [(math.log(m), a, angle, r) for m, a, angle, r in _SHAPES] + [tuple(float(v) for v in x)]
     for shape in shapes:
         try:
@@ -1003,6 +1005,10 @@ def fit_shading(
     anisotropy_floor : float
         Strengths below this are reported as 0 (isotropic): the highlight's roughness along the direction
         then differs from across it by under (floor)² of the way to 1 (2 % at 0.15).
+    joint : bool
+        Solve the pixels' normals and albedo together with the lobes (for normals photometric stereo
+        solved from the same photographs, which the highlights have bent; ingest does).  False: the
+        normals given are taken as they are.
 
     Returns
     -------
@@ -1010,12 +1016,28 @@ def fit_shading(
 
     Notes
     -----
-    The lobes are evaluated at the normals given.  With the true normals the fit recovers the rendered
-    parameters to well under 10 %; normals solved by photometric stereo from the same photographs carry
-    the lobes' own bias (a highlight or a sheen the solver does not discount tilts them), and the
-    weights, powers and sheen colour fitted on them are then estimates (the direction of anisotropy
-    stays within a few degrees).  Solving normals and lobes jointly would remove that bias; it is not
-    done here.
+    With ``joint=False`` the lobes are evaluated at the normals given: with the true normals the fit
+    recovers the rendered parameters to well under 10 %, but normals solved by photometric stereo carry
+    the lobes' own bias (a highlight or a sheen the solver does not discount tilts them by up to 15°),
+    and lobes fitted on them are far off (a broad lobe explains highlights seen in the wrong place).
+    With ``joint=True``: (1) the lobes of the grid-best shape must pass the F test at all (else the
+    sample is matte, done); (2) each lobe shape of a coarse grid (power 10, 30, 100; isotropic or
+    strength 0.6 at four directions; sheen roughness 0.35, 0.8) is judged on 400 of the pixels by what
+    the whole model leaves once their normals and albedo are re-solved under it (:func:`refine_normals`:
+    a search over a cap of normals, then Gauss–Newton), weights by least squares; (3) from the best
+    shape, Levenberg–Marquardt over every unknown — each pixel's normal and albedo and the lobes'
+    weights and shapes — with the per-pixel blocks eliminated by their Schur complement (as in bundle
+    adjustment, Triggs et al. 2000) and pixels beyond three robust scales down-weighted; the pixels
+    then search again under the joint lobes, and the joint step runs once more; (4) each lobe is kept
+    only if the joint model with it beats the joint model without it (normals re-solved in both) in an
+    F test; (5) the weights are re-fitted by variable projection at the refined normals, with the
+    per-lobe F tests above.  On synthetic captures the lobes come back within 1 % and the normals within
+    a fraction of a degree (tests/capture/test_photo_check.py, bench/material/results.md).  Sheen
+    roughness is kept at 0.3 or more (sharper sheens trade with the albedo on flat weaves).
+
+    Known limit: a dark fabric whose highlight outshines its diffuse light under most lights (a navy
+    satin of specular weight 0.4) bends the photometric-stereo normals by 15° or more, and the shape
+    search then finds no consistent lobe; the fit reports what it finds (possibly no highlight).
 
     Raises
     ------
@@ -1388,11 +1410,12 @@ def photo_check(
             assert fit is not None
             strength = float(fit.get("anisotropy") or 0.0)
             angle = fit.get("anisotropy_angle")
-            lobe = specular_lobe(n, half, shininess=float(shininess), anisotropy=strength if angle is not None else 0.0,
+            lobe = specular_lobe(n, half, shininess=float(shininess or 0.0),
+                                 anisotropy=strength if angle is not None else 0.0,
                                  anisotropy_angle=float(angle or 0.0))
             render += np.where(lit, np.float32(specular) * lobe, 0.0)[..., None]
         if has_sheen:
-            sheen = charlie_sheen(ndoth, ndotl, n[..., 2], roughness=float(sheen_roughness))
+            sheen = charlie_sheen(ndoth, ndotl, n[..., 2], roughness=float(sheen_roughness or 1.0))
             render += np.where(lit, sheen, 0.0)[..., None] * colour
         fitted = _photo_compare(photo_linear, _gpu_output8(render), None)
     return PhotoCheck(

@@ -215,6 +215,7 @@ def photo_check_inputs(spec, maps_dir: Path, *, srgb: bool) -> tuple[list[np.nda
         data = _jpeg("photo", web.photo_for_web(read_image(path), srgb=srgb)).data
         assert data is not None
         decoded = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
+        assert decoded is not None
         photos.append(np.ascontiguousarray(decoded[..., ::-1]))
     return photos, albedo_web, normal_web
 

@@ -47,6 +47,8 @@ declare global {
 			/** The light's marker and its hemisphere on screen (the light-drag test reads it). */
 			lightOnScreen: () => LightOnScreen;
 			backLighting: () => boolean;
+			/** What the shadings draw with (the sample's fitted material, or the fixed defaults). */
+			shading: Viewer[ 'shadingParams' ];
 		};
 	}
 }
@@ -215,6 +217,7 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 		whenRendered: () => viewer.whenRendered(),
 		lightOnScreen: () => viewer.lightOnScreen(),
 		backLighting: () => viewer.backLighting,
+		shading: () => viewer.shadingParams(),
 	};
 
 	const writeUrl = (): void => {

@@ -1,10 +1,13 @@
-"""The demo's six kinds of swatch, as ``selvedge demo`` makes them, and a glossy satin, for the material
-benchmark (bench/material/run.py) and its test (tests/capture/test_photo_check.py)."""
+"""The photo check on synthetic swatches with ground truth: the demo's six kinds of swatch as ``selvedge demo``
+makes them and a glossy satin, captured, fitted and re-solved as ingest does (without a catalogue), each
+photograph checked as the sample page checks it (:func:`selvedge.capture.material.photo_check`).  Used by
+the material benchmark (bench/material/run.py) and tests/capture/test_photo_check.py."""
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +22,7 @@ from selvedge.demo import DEMO_SAMPLES
 from selvedge.synth import default_lights, synthesize
 
 #: The glossy satin beside the demo's (champagne): a strong highlight stretched along the floats, and a sheen.
-GLOSSY_SATIN = dict(specular=0.3, shininess=80.0, anisotropy=0.8, anisotropy_angle=120.0,
+GLOSSY_SATIN: dict[str, Any] = dict(specular=0.3, shininess=80.0, anisotropy=0.8, anisotropy_angle=120.0,
                     sheen_colour=(0.5, 0.5, 0.6), sheen_roughness=0.5)
 
 
@@ -57,11 +60,11 @@ def demo_swatches(base: Path, *, size: int = 256) -> list[Swatch]:
         else:
             lights = default_lights(8 + 2 * (index % 3), slant=40.0 + 5 * (index % 2), tilt_offset=10.0 * index)
             specular = 0.25 if kind == "satin" else 0.1
-        options = dict(specular=specular, cast_shadows=True, noise=0.001)
+        options: dict[str, Any] = dict(specular=specular, cast_shadows=True, noise=0.001)
         folder = synthesize(base / f"{index:02d}-{kind}", kind=kind, size=(size, size), lights=lights,
                             colours=list(sample[1]), seed=index if index else 1, overwrite=True, **options)
         swatches.append(Swatch(sample[2], kind, options, folder))
-    options = dict(GLOSSY_SATIN, cast_shadows=True, noise=0.001)
+    options = {**GLOSSY_SATIN, "cast_shadows": True, "noise": 0.001}
     folder = synthesize(base / "glossy-satin", kind="satin", size=(size, size), lights=default_lights(8, slant=45.0),
                         colours=["d8c08f"], seed=3, overwrite=True, **options)
     swatches.append(Swatch("Glossy satin (anisotropic, sheen)", "satin", options, folder))
@@ -85,7 +88,7 @@ def measure(swatch: Swatch, maps: Path) -> Measured:
     refined = time.perf_counter()
     after = decode_normals(read_image(maps / "normal.png"))
     photos, albedo, normal = photo_check_inputs(spec, maps, srgb=srgb)
-    checks = [photo_check(photo, albedo, normal, light, fit) for photo, light in zip(photos, spec.directions)]
+    checks = [photo_check(photo, albedo, normal, light, fit) for photo, light in zip(photos, spec.directions, strict=True)]
     return Measured(swatch, fit, fitted - start, refined - fitted, checks, _angle(before, truth), _angle(after, truth))
 
 
