@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -13,6 +14,7 @@ from selvedge.capture.material import (
     charlie_sheen,
     fit_shading,
     fit_shading_pixels,
+    refine_normals,
     specular_lobe,
 )
 from selvedge.capture.solvers import solve_robust
@@ -93,6 +95,50 @@ def test_fit_from_photometric_stereo_normals_finds_the_lobes_and_the_direction()
     assert fit.anisotropy > 0.5 and _axial_difference(fit.anisotropy_angle, options["anisotropy_angle"]) < 5.0
     assert min(fit.sheen_colour) > 0.1 and fit.sheen_roughness is not None
     assert fit.rms < 0.5 * fit.rms_lambert
+
+
+@pytest.mark.parametrize("case", ["twill, anisotropic", "satin, all lobes", "jersey, sheen",
+                                  "twill, sheen and rough highlight"])
+def test_joint_fit_from_photometric_stereo_normals_recovers_the_lobes(case):
+    """From the photographs alone (the normals and albedo of a robust photometric-stereo solve, which the
+    lobes bend by up to 12°) the joint fit recovers the lobes within the 10 % of the ground-truth cases."""
+    kind, options = CASES[case]
+    shape = (256, 256)
+    surface = make_surface(kind, shape=shape, seed=2)
+    photos = render(surface, LIGHTS, noise=0.003, seed=5, **options)
+    solution = solve_robust(photos.reshape(len(LIGHTS), -1, 3), LIGHTS)
+    fit = fit_shading(photos, LIGHTS, solution.normals.reshape(*shape, 3), solution.albedo.reshape(*shape, 3),
+                      joint=True)
+    if options.get("sheen_colour") is None:
+        # A faint sheen may come with a strong anisotropic highlight (0.09 in one channel on this twill).
+        assert max(fit.sheen_colour) < 0.1
+        options = {**options, "sheen_colour": None}
+        fit = dataclasses.replace(fit, sheen_colour=(0.0, 0.0, 0.0))
+    _check(fit, options)
+    if options.get("anisotropy"):
+        assert _axial_difference(fit.anisotropy_angle, options["anisotropy_angle"]) < 2.0
+    # What remains is about the image noise (0.003): the normals were re-solved too.
+    assert fit.rms < 0.006
+
+
+def test_refined_normals_are_closer_to_the_truth():
+    kind, options = CASES["satin, all lobes"]
+    shape = (128, 128)
+    surface = make_surface(kind, shape=shape, seed=2)
+    photos = render(surface, LIGHTS, noise=0.003, seed=5, **options)
+    solution = solve_robust(photos.reshape(len(LIGHTS), -1, 3), LIGHTS)
+    truth = surface.normal.reshape(-1, 3)
+
+    def error(n):
+        return float(np.degrees(np.arccos(np.clip(np.sum(n * truth, axis=1), -1, 1))).mean())
+
+    fit = fit_shading(photos, LIGHTS, surface.normal, surface.albedo)  # the lobes (true normals: exact)
+    normals, albedo = refine_normals(photos.reshape(len(LIGHTS), -1, 3), LIGHTS, solution.normals, solution.albedo, fit)
+    assert error(solution.normals) > 3.0  # the highlights bend photometric stereo's normals
+    assert error(normals) < 0.3
+    assert np.abs(albedo - surface.albedo.reshape(-1, 3)).mean() < 0.01
+    with pytest.raises(ValueError, match=r"normals must have shape \(P, 3\)"):
+        refine_normals(photos.reshape(len(LIGHTS), -1, 3), LIGHTS, solution.normals[:5], solution.albedo, fit)
 
 
 @pytest.mark.parametrize("kind", ["jersey", "plain"])
