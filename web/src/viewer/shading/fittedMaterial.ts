@@ -110,8 +110,12 @@ export function resolveShading(
 	fit: ShadingFit | null | undefined, source: 'fitted' | 'fixed', power: number, into: ShadingParams = { ...FIXED_SHADING, sheenColor: [ 0.6, 0.6, 0.6 ] },
 ): ShadingParams {
 
+	const colour = into.sheenColor; // kept: no allocation per call
 	Object.assign( into, FIXED_SHADING );
-	into.sheenColor = [ ...FIXED_SHADING.sheenColor ];
+	into.sheenColor = colour;
+	colour[ 0 ] = FIXED_SHADING.sheenColor[ 0 ];
+	colour[ 1 ] = FIXED_SHADING.sheenColor[ 1 ];
+	colour[ 2 ] = FIXED_SHADING.sheenColor[ 2 ];
 	into.power = power;
 	into.roughness = FIXED_SHADING.roughness;
 	if ( source === 'fixed' ) return into;
@@ -136,7 +140,9 @@ export function resolveShading(
 
 		into.fitted = true;
 		into.sheen = 1;
-		into.sheenColor = [ fit.sheen_colour[ 0 ], fit.sheen_colour[ 1 ], fit.sheen_colour[ 2 ] ];
+		colour[ 0 ] = fit.sheen_colour[ 0 ];
+		colour[ 1 ] = fit.sheen_colour[ 1 ];
+		colour[ 2 ] = fit.sheen_colour[ 2 ];
 		into.sheenRoughness = fit.sheen_roughness;
 
 	}
