@@ -1131,7 +1131,20 @@ def refine_capture_normals(spec, maps_dir, fit: ShadingFit, *, srgb: bool, chunk
     for start in range(0, index.size, int(chunk)):
         part = slice(start, start + int(chunk))
         L = directions if directions.ndim == 2 else directions[:, part]
-        refined[index[part]] = refine_normals(observations[:, part], L, normals[part], rho[part], fit)[0]
+        obs, n0, rho0 = observations[:, part], normals[part], rho[part]
+        # Most pixels converge from where they are; only those the model then still leaves far off (a
+        # normal caught in another minimum) search the cap of starting normals.
+        n, albedo = refine_normals(obs, L, n0, rho0, fit, search=0.0)
+        K, P = obs.shape[:2]
+        Lp = np.broadcast_to(_unit(L)[:, None, :] if L.ndim == 2 else _unit(L), (K, P, 3))
+        per_pixel, used = _joint_residuals(obs, Lp, n, albedo, fit, saturation=None, min_shading=0.05)
+        rms = np.sqrt(per_pixel / np.maximum(used, 1))
+        scale = 1.4826 * float(np.median(rms[used > 0])) if (used > 0).any() else 0.0
+        stuck = np.flatnonzero((used > 0) & (rms > 2.0 * scale))
+        if stuck.size:
+            again = refine_normals(obs[:, stuck], L if L.ndim == 2 else L[:, stuck], n0[stuck], rho0[stuck], fit)[0]
+            n[stuck] = again
+        refined[index[part]] = n
     return refined.reshape(rows, cols, 3)
 
 
