@@ -48,6 +48,8 @@ declare global {
 			/** The light's marker and its hemisphere on screen (the light-drag test reads it). */
 			lightOnScreen: () => LightOnScreen;
 			backLighting: () => boolean;
+			/** What the shadings draw with (the sample's fitted material, or the fixed defaults). */
+			shading: Viewer[ 'shadingParams' ];
 		};
 	}
 }
@@ -198,6 +200,8 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 
 	}
 
+	viewer.setMaterial( sample.material ?? null );
+
 	photoLight = ( light ) => {
 
 		// The capture frame is the world frame of the default view (the flat swatch head-on).
@@ -214,6 +218,7 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 		whenRendered: () => viewer.whenRendered(),
 		lightOnScreen: () => viewer.lightOnScreen(),
 		backLighting: () => viewer.backLighting,
+		shading: () => viewer.shadingParams(),
 	};
 
 	const writeUrl = (): void => {
