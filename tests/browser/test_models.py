@@ -34,10 +34,15 @@ def _runs(row: np.ndarray) -> list[tuple[int, int]]:
 PICTURE = {"width": 640, "height": 480}
 
 
+#: The flat swatch opens with its texels 1:1 on screen (closer than the whole swatch); its picture is
+#: taken from where the whole 200 mm square fits, as the other models' default framing shows them whole.
+WHOLE_SWATCH = {"cam": "0,0,520"}
+
+
 def _picture(viewer, model: str) -> tuple[np.ndarray, np.ndarray]:
     """The model's mask and the canvas as drawn (the rib, classic shading, the default view)."""
     viewer.page.set_viewport_size(PICTURE)
-    viewer.open("rib", model=model, shading="classic", **STILL)
+    viewer.open("rib", model=model, shading="classic", **STILL, **(WHOLE_SWATCH if model == "swatch" else {}))
     image = viewer.screenshot()
     if WRITE:
         DOCS.mkdir(parents=True, exist_ok=True)

@@ -13,7 +13,7 @@ import { createCatalogueModel, type CatalogueModel, type ModelName } from './mod
 import { Flex } from './models/Flex.js';
 import { ClassicMaterial } from './shading/ClassicMaterial.js';
 import { ClothMaterial } from './shading/ClothMaterial.js';
-import { meanAlpha, resolveShading, type ShadingFit, type ShadingParams } from './shading/fittedMaterial.js';
+import { textureMeanAlpha, resolveShading, type ShadingFit, type ShadingParams } from './shading/fittedMaterial.js';
 import { NormalsMaterial } from './shading/NormalsMaterial.js';
 import { maxSlantFor } from './state/backLighting.js';
 import { defaultViewState, type CameraPose, type ViewState } from './state/ViewState.js';
@@ -404,8 +404,7 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		this.textures = { albedo, normal };
 		this.mapsShown = true;
 		this.repeatMm.set( repeatXMm, repeatYMm );
-		const image = normal.image as ( CanvasImageSource & { width: number; height: number } ) | null;
-		if ( image ) this.glossMean = meanAlpha( image ) ?? this.glossMean;
+		this.glossMean = textureMeanAlpha( normal ) ?? this.glossMean;
 		this.bindMaps();
 		this.applyShading();
 		if ( previous.albedo !== albedo ) previous.albedo.dispose();

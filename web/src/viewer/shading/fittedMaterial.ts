@@ -157,7 +157,7 @@ export function resolveShading(
  */
 export function meanAlpha( image: CanvasImageSource & { width: number; height: number } ): number | null {
 
-	if ( typeof document === 'undefined' || ! image.width || ! image.height ) return null;
+	if ( typeof document === 'undefined' || ! image.width || ! image.height || ! isDrawable( image ) ) return null;
 	const size = 64;
 	const canvas = document.createElement( 'canvas' );
 	canvas.width = canvas.height = size;
@@ -169,5 +169,38 @@ export function meanAlpha( image: CanvasImageSource & { width: number; height: n
 	let sum = 0;
 	for ( let i = 3; i < data.length; i += 4 ) sum += data[ i ];
 	return sum / ( size * size * 255 );
+
+}
+
+/** Mip levels as the viewer uploads them (loading/textures.ts): RGBA8 texels, finest first. */
+interface MipLevel { data: ArrayLike<number>; width: number; height: number }
+
+function isDrawable( image: unknown ): boolean {
+
+	return ( typeof ImageBitmap !== 'undefined' && image instanceof ImageBitmap )
+		|| ( typeof HTMLImageElement !== 'undefined' && image instanceof HTMLImageElement )
+		|| ( typeof HTMLCanvasElement !== 'undefined' && image instanceof HTMLCanvasElement )
+		|| ( typeof OffscreenCanvas !== 'undefined' && image instanceof OffscreenCanvas );
+
+}
+
+/**
+ * The mean alpha (the web normal map's gloss) of a texture: from its own mip chain when it has one — a
+ * level of at most 64 × 64 texels, whose filter keeps the mean — else from a small copy of its image.
+ */
+export function textureMeanAlpha( texture: { image: unknown; mipmaps?: unknown[] } ): number | null {
+
+	const levels = ( texture.mipmaps ?? [] ) as MipLevel[];
+	const level = levels.find( ( candidate ) => candidate?.data && candidate.width * candidate.height <= 4096 );
+	if ( level ) {
+
+		let sum = 0;
+		for ( let i = 3; i < level.data.length; i += 4 ) sum += level.data[ i ];
+		return sum / ( level.width * level.height * 255 );
+
+	}
+
+	const image = texture.image as ( CanvasImageSource & { width: number; height: number } ) | null;
+	return image ? meanAlpha( image ) : null;
 
 }
