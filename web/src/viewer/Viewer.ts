@@ -13,6 +13,7 @@ import { createCatalogueModel, type CatalogueModel, type ModelName } from './mod
 import { Flex } from './models/Flex.js';
 import { ClassicMaterial } from './shading/ClassicMaterial.js';
 import { ClothMaterial } from './shading/ClothMaterial.js';
+import { lodBiasOf } from './shading/mapLodBias.js';
 import { NormalsMaterial } from './shading/NormalsMaterial.js';
 import { maxSlantFor } from './state/backLighting.js';
 import { defaultViewState, type CameraPose, type ViewState } from './state/ViewState.js';
@@ -403,6 +404,11 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		normals.setRepeat( x, y );
 		cloth.map = albedo;
 		cloth.normalMap = normal;
+		// Each map is read at the LOD bias its mip levels were built for (`shading/mapLodBias.ts`).
+		classic.setLodBias( lodBiasOf( albedo ), lodBiasOf( normal ) );
+		normals.setLodBias( lodBiasOf( normal ) );
+		cloth.albedoLodBias.value = lodBiasOf( albedo );
+		cloth.normalLodBias.value = lodBiasOf( normal );
 
 	}
 

@@ -1,6 +1,8 @@
 import { describe, expect, it } from 'vitest';
 
-import { albedoMips, boxResample, linearToSrgb, mipSizes, normalMips, srgbToLinear } from '../../src/viewer/loading/normalMips.js';
+import {
+	albedoMips, gaussianResample, linearToSrgb, MIP_SIGMA, mipSizes, normalMips, srgbToLinear,
+} from '../../src/viewer/loading/normalMips.js';
 
 const encode = ( n: number ): number => Math.round( ( n + 1 ) * 127.5 );
 
@@ -114,16 +116,103 @@ describe( 'albedoMips', () => {
 
 } );
 
-describe( 'boxResample', () => {
+describe( 'the levels\' low-pass', () => {
 
-	it( 'is the exact area average, also from odd sizes', () => {
+	/** A normal map, flat, whose gloss (alpha, averaged as a plain value) is 128 + 100 cos(2π x / period). */
+	const glossWave = ( size: number, period: number ): Uint8Array => {
 
-		// 5 texels 0…4 into 2: [0, 1, half of 2] and [half of 2, 3, 4], each over 2.5 texels.
+		const rgba = normalMap( size, size, () => [ 0, 0, 1 ] );
+		for ( let y = 0; y < size; y ++ ) for ( let x = 0; x < size; x ++ ) rgba[ ( y * size + x ) * 4 + 3 ] = Math.round( 128 + 100 * Math.cos( 2 * Math.PI * x / period ) );
+		return rgba;
+
+	};
+
+	/** The amplitude of a cosine of `period` level-0 texels in row 0 of a level's alpha (a least-squares fit). */
+	const amplitude = ( level: { width: number; data: Uint8Array }, period: number, size: number ): number => {
+
+		let c = 0, s = 0;
+		for ( let x = 0; x < level.width; x ++ ) {
+
+			// Texel x of a level of width w is centred at (x + 0.5) · size / w − 0.5 level-0 texels.
+			const at = ( x + 0.5 ) * size / level.width - 0.5, v = level.data[ x * 4 + 3 ] - 128;
+			c += v * Math.cos( 2 * Math.PI * at / period );
+			s += v * Math.sin( 2 * Math.PI * at / period );
+
+		}
+
+		return 2 * Math.hypot( c, s ) / level.width;
+
+	};
+
+	it( 'keeps a constant map constant at every level, also round a tile\'s edges and at odd sizes', () => {
+
+		for ( const [ w, h ] of [ [ 16, 16 ], [ 12, 7 ], [ 5, 1 ] ] ) for ( const tiles of [ true, false ] ) {
+
+			const rgba = new Uint8Array( w * h * 4 );
+			for ( let i = 0; i < w * h; i ++ ) rgba.set( [ 90, 160, 220, 255 ], i * 4 );
+			for ( const level of albedoMips( rgba, w, h, tiles ) ) {
+
+				for ( let i = 0; i < level.data.length; i += 4 ) expect( Array.from( level.data.subarray( i, i + 4 ) ) ).toEqual( [ 90, 160, 220, 255 ] );
+
+			}
+
+		}
+
+	} );
+
+	it( 'attenuates a frequency by the Gaussian of the level (σ = 1/√2 of its texels)', () => {
+
+		// On a 64-texel tile, level k's Gaussian has σ = 2^k / √2 map texels, which leaves exp(−2π² σ² f²)
+		// of a cosine of frequency f: 0.54 of period 8 in level 1 and of period 16 in level 2.
+		const size = 64;
+		for ( const [ k, period ] of [ [ 1, 8 ], [ 2, 16 ], [ 3, 64 ] ] ) {
+
+			const levels = normalMips( glossWave( size, period ), size, size );
+			const sigma = MIP_SIGMA * 2 ** k;
+			const expected = 100 * Math.exp( - 2 * ( Math.PI ** 2 ) * ( sigma ** 2 ) / ( period ** 2 ) );
+			const measured = amplitude( levels[ k ], period, size );
+			expect( Math.abs( measured - expected ), `level ${ k }: ${ measured } vs ${ expected }` ).toBeLessThan( 1.5 );
+
+		}
+
+		// The level's Nyquist frequency (period 2 of its texels) is all but gone: exp(−π²/4) = 0.085 of
+		// it is left, where a 2 × 2 box would keep 0.64 (and fold it into a moiré).
+		const nyquist = normalMips( glossWave( size, 4 ), size, size )[ 1 ];
+		let most = 0;
+		for ( let i = 3; i < nyquist.data.length; i += 4 ) most = Math.max( most, Math.abs( nyquist.data[ i ] - 128 ) );
+		expect( most ).toBeLessThan( 100 * Math.exp( - ( Math.PI ** 2 ) / 4 ) + 1.5 );
+
+	} );
+
+	it( 'wraps round a repeat tile\'s edges and clamps at a whole capture\'s', () => {
+
+		// Black texels in the first column, white elsewhere: in a tile the last column's neighbour is the
+		// first (darker near both edges alike); in a whole capture the last column only sees white.
+		const size = 16, rgba = new Uint8Array( size * size * 4 );
+		for ( let i = 0; i < size * size; i ++ ) {
+
+			const v = i % size === 0 ? 0 : 255;
+			rgba.set( [ v, v, v, 255 ], i * 4 );
+
+		}
+
+		const tiled = albedoMips( rgba, size, size, true )[ 1 ], clamped = albedoMips( rgba, size, size, false )[ 1 ];
+		const last = ( tiled.width - 1 ) * 4;
+		expect( tiled.data[ last ] ).toBeLessThan( 250 );
+		expect( clamped.data[ last ] ).toBe( 255 );
+		expect( tiled.data[ 0 ] ).toBeGreaterThan( clamped.data[ 0 ] ); // the clamped edge repeats its black texel; the tile's sees white beyond
+
+	} );
+
+	it( 'is a normalised Gaussian centred on the target texels, also from odd sizes', () => {
+
+		// 5 texels into 2: centres at 1.25 and 3.75 source texels; a ramp keeps its values there (to the
+		// truncation of the taps at 3 σ, which falls unevenly about a centre between texels).
 		const source = new Float32Array( 5 * 4 );
-		for ( let x = 0; x < 5; x ++ ) source.fill( x, x * 4, x * 4 + 4 );
-		const out = boxResample( source, 5, 1, 2, 1 );
-		expect( out[ 0 ] ).toBeCloseTo( ( 0 + 1 + 1 ) / 2.5, 6 );
-		expect( out[ 4 ] ).toBeCloseTo( ( 1 + 3 + 4 ) / 2.5, 6 );
+		for ( let x = 0; x < 5; x ++ ) source.fill( x + 0.5, x * 4, x * 4 + 4 );
+		const out = gaussianResample( source, 5, 1, 2, 1, 0.5, 0, false );
+		expect( out[ 0 ] ).toBeCloseTo( 1.25, 1 );
+		expect( out[ 4 ] ).toBeCloseTo( 3.75, 1 );
 
 	} );
 

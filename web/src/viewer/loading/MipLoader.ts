@@ -40,7 +40,7 @@ interface Waiting {
 
 /**
  * The page's one map worker (`mipWorker.ts`): `load` fetches a map there and resolves with its mip
- * chain. Rejects with `{ error, unsupported }` — unsupported when the browser cannot read texels in a
+ * chain (`tiles`: the map is a repeat tile, its levels filtered round its edges). Rejects with `{ error, unsupported }` — unsupported when the browser cannot read texels in a
  * worker (no WebGL 2 on an OffscreenCanvas), so the caller falls back to the GPU's own mipmaps.
  */
 export class MipLoader {
@@ -91,7 +91,7 @@ export class MipLoader {
 
 	}
 
-	load( url: string, kind: 'albedo' | 'normal', signal?: AbortSignal ): Promise<MipChain> {
+	load( url: string, kind: 'albedo' | 'normal', tiles: boolean, signal?: AbortSignal ): Promise<MipChain> {
 
 		const id = this.next ++;
 		return new Promise( ( resolve, reject ) => {
@@ -111,7 +111,7 @@ export class MipLoader {
 
 			}, { once: true } );
 			this.waiting.set( id, { resolve, reject } );
-			this.worker.postMessage( { id, url, kind } satisfies MipRequest );
+			this.worker.postMessage( { id, url, kind, tiles } satisfies MipRequest );
 
 		} );
 

@@ -11,6 +11,8 @@ export interface MipRequest {
 	cancel?: boolean;
 	url?: string;
 	kind?: 'albedo' | 'normal';
+	/** The map is a repeat tile: its levels are filtered round its edges (else clamped at them). */
+	tiles?: boolean;
 }
 
 export type MipReply =
@@ -58,7 +60,7 @@ function readTexels( bitmap: ImageBitmap ): Uint8Array | null {
 
 async function build( request: MipRequest, signal: AbortSignal ): Promise<MipReply> {
 
-	const { id, url = '', kind = 'albedo' } = request;
+	const { id, url = '', kind = 'albedo', tiles = true } = request;
 	let response: Response;
 	try {
 
@@ -87,7 +89,7 @@ async function build( request: MipRequest, signal: AbortSignal ): Promise<MipRep
 		const texels = readTexels( bitmap );
 		if ( ! texels ) return { id, error: 'no WebGL 2 in workers', unsupported: true };
 		const build = kind === 'normal' ? normalMips : albedoMips;
-		return { id, levels: build( texels, bitmap.width, bitmap.height ) };
+		return { id, levels: build( texels, bitmap.width, bitmap.height, tiles ) };
 
 	} finally {
 

@@ -3,8 +3,8 @@
 // arrays (RGBA, 8 bits, row 0 first), so they run in a worker (`mipWorker.ts`) and in unit tests.
 //
 // Normal levels. Each texel of level 0 is decoded to a unit vector n = 2 v − 1 (renormalised: the
-// 8-bit encoding is off by up to ~0.007 in length), and each coarser texel holds the mean of the
-// unit normals under it, in float, from level 0 down (no rounding between levels). The mean is
+// 8-bit encoding is off by up to ~0.007 in length), and each coarser texel holds a weighted mean of
+// the unit normals around it (the low-pass below), in float (no rounding between levels). The mean is
 // stored un-normalised, encoded as (n̄ + 1) / 2: its direction is the mean normal's, and its length
 // |n̄| ≤ 1 is what is left of the normals' spread — Toksvig's 1 − |n̄| ≈ σ²/2 of the slopes, which
 // the shaders turn into a wider highlight and added roughness (`shading/normalVariance.ts`), and
@@ -12,12 +12,44 @@
 // the GPU's trilinear and anisotropic taps also average the stored vectors linearly, a sample between
 // texels and levels keeps that meaning. Gloss (alpha) is averaged as a plain value.
 //
-// Albedo levels. sRGB is decoded to linear light, averaged, and encoded again (the GPU's own mip
+// Albedo levels. sRGB is decoded to linear light, averaged with the same weights, and encoded again (the GPU's own mip
 // generation for sRGB textures is not specified to do that), alpha (the mask) averaged as it is.
 //
-// Sizes follow OpenGL: level k is max(1, ⌊w / 2^k⌋) × max(1, ⌊h / 2^k⌋), down to 1 × 1. Where a side is
-// odd, a texel of the next level covers 2 + 1/⌊w/2⌋… source texels: every level is the exact area
-// average (box) of the one above, with fractional weights at the edges of each footprint.
+// The low-pass. A 2 × 2 box is a poor one: at the coarser level's Nyquist frequency it still passes
+// 0.64 of the contrast, which the level's texels can only hold as aliases — moiré that trilinear
+// sampling then shows where a good pixel filter (a pixel's box ⊗ a Gaussian of σ = 0.5 px, variance
+// 1/12 + 1/4 = 1/3 px²) keeps 0.18. So each level is instead a Gaussian of the map, positive weights
+// only (an averaged normal stays a convex combination of unit normals: its shortening still measures
+// their spread), centred on the level's texels and sampled there — as high-quality mip generators do
+// (NVIDIA Texture Tools' Kaiser filter) — in linear light, wrapping round the edges of a repeat tile
+// (it tiles) and clamped at those of a whole capture (it does not).
+//
+// Its width. Level k's Gaussian has σ = MIP_SIGMA = 1/√2 of the level's own texels (2^k map texels),
+// and the materials sample every map with a LOD bias of MIP_LOD_BIAS = −0.5 (`mapLodBias` in
+// `shading/`). Then a pixel of 2^(k + 0.5) map texels — the middle of the range where level k carries
+// the most weight — is drawn from level k alone, through its bilinear tent (variance 1/6 of a level
+// texel²): 1/2 + 1/6 = 2/3 level texel² = 1/3 of that pixel², the reference filter's variance; between
+// such sizes trilinear blends two levels that each fit their own. And because the level's texels are
+// then 1/√2 of a pixel, and its Gaussian leaves only exp(−π²/4) = 0.085 of the contrast at the level's
+// Nyquist frequency, what the level cannot hold is filtered out before it is sampled. (A Gaussian of
+// the plain 0.41 texel that fits a pixel of exactly 2^k texels leaves 0.44 there: it aliases.)
+//
+// Each level is filtered from the map two levels finer (from the map itself for levels 1 and 2), by
+// the Gaussian whose variance adds to what that level has (σ² = σ_k² − σ_j²): two levels up, that
+// level's own aliases are far above the new level's band, and it is 16 × cheaper than the map itself.
+//
+// Sizes follow OpenGL: level k is max(1, ⌊w / 2^k⌋) × max(1, ⌊h / 2^k⌋), down to 1 × 1; a level texel's
+// centre is where the GPU samples it (i + 0.5 of the level's texels, in normalised coordinates), also
+// where a side is odd.
+
+/** The Gaussian of level k, in level-k texels (see the header). */
+export const MIP_SIGMA = Math.SQRT1_2;
+
+/** The LOD bias the levels are made for (every material samples them with it). */
+export const MIP_LOD_BIAS = - 0.5;
+
+/** Taps out to this many σ (the weights are renormalised: 1 % of the peak is left out). */
+const RADIUS_SIGMAS = 3;
 
 /** One level: RGBA, 8 bits per channel, rows first, row 0 first. */
 export interface MipLevel {
@@ -43,40 +75,56 @@ export function mipSizes( width: number, height: number ): [ number, number ][] 
 
 }
 
-/** The taps of an area-average from `source` samples to `target`: start index, count, weights per target. */
+/** The taps of a resampling from `source` samples to `target`: source indices and weights, `span` per target. */
 interface Taps {
-	start: Int32Array;
-	count: Int32Array;
+	index: Int32Array;
 	weights: Float32Array;
-	/** The most taps any target sample takes (weights are laid out `span` per target). */
 	span: number;
 }
 
-function boxTaps( source: number, target: number ): Taps {
+/**
+ * A Gaussian of `sigma` source samples centred on each target sample ((i + 0.5) · source / target in
+ * the source's coordinates, whose samples are at j + 0.5), normalised, indices wrapped or clamped.
+ */
+function gaussianTaps( source: number, target: number, sigma: number, wrap: boolean ): Taps {
 
 	const ratio = source / target;
-	const span = Math.ceil( ratio ) + 1;
-	const start = new Int32Array( target ), count = new Int32Array( target ), weights = new Float32Array( target * span );
+	const reach = sigma > 1e-6 ? RADIUS_SIGMAS * sigma : 0;
+	const span = Math.ceil( 2 * reach ) + 2;
+	const index = new Int32Array( target * span ), weights = new Float32Array( target * span );
 	for ( let i = 0; i < target; i ++ ) {
 
-		const from = i * ratio, to = Math.min( ( i + 1 ) * ratio, source );
-		const first = Math.floor( from ), last = Math.min( Math.ceil( to ), source );
-		start[ i ] = first;
-		count[ i ] = last - first;
-		for ( let j = first; j < last; j ++ ) weights[ i * span + j - first ] = ( Math.min( to, j + 1 ) - Math.max( from, j ) ) / ratio;
+		const centre = ( i + 0.5 ) * ratio;
+		const first = Math.ceil( centre - 0.5 - reach ), last = Math.max( first, Math.floor( centre - 0.5 + reach ) );
+		let sum = 0;
+		for ( let j = first, t = i * span; j <= last; j ++, t ++ ) {
+
+			const d = sigma > 1e-6 ? ( j + 0.5 - centre ) / sigma : 0;
+			const w = Math.exp( - 0.5 * d * d );
+			index[ t ] = wrap ? ( ( j % source ) + source ) % source : Math.min( source - 1, Math.max( 0, j ) );
+			weights[ t ] = w;
+			sum += w;
+
+		}
+
+		for ( let t = i * span; t < i * span + last - first + 1; t ++ ) weights[ t ] /= sum;
 
 	}
 
-	return { start, count, weights, span };
+	return { index, weights, span };
 
 }
 
 /**
- * Area-averages a 4-channel float image to `tw` × `th`: rows first, then columns. Returns a new array.
+ * Resamples a 4-channel float image to `tw` × `th` through a separable Gaussian of `sigmaX` × `sigmaY`
+ * source texels (rows first, then columns), wrapping round its edges or clamped. Returns a new array.
  */
-export function boxResample( source: Float32Array, width: number, height: number, tw: number, th: number ): Float32Array {
+export function gaussianResample(
+	source: Float32Array, width: number, height: number, tw: number, th: number,
+	sigmaX: number, sigmaY: number, wrap: boolean,
+): Float32Array {
 
-	const across = boxTaps( width, tw ), down = boxTaps( height, th );
+	const across = gaussianTaps( width, tw, sigmaX, wrap ), down = gaussianTaps( height, th, sigmaY, wrap );
 	const rows = new Float32Array( tw * height * 4 );
 	for ( let y = 0; y < height; y ++ ) {
 
@@ -84,10 +132,11 @@ export function boxResample( source: Float32Array, width: number, height: number
 		for ( let x = 0; x < tw; x ++ ) {
 
 			let r = 0, g = 0, b = 0, a = 0;
-			const first = across.start[ x ], n = across.count[ x ], w0 = x * across.span;
-			for ( let k = 0; k < n; k ++ ) {
+			for ( let t = x * across.span, end = t + across.span; t < end; t ++ ) {
 
-				const w = across.weights[ w0 + k ], p = inRow + ( first + k ) * 4;
+				const w = across.weights[ t ];
+				if ( w === 0 ) continue;
+				const p = inRow + across.index[ t ] * 4;
 				r += w * source[ p ]; g += w * source[ p + 1 ]; b += w * source[ p + 2 ]; a += w * source[ p + 3 ];
 
 			}
@@ -103,10 +152,12 @@ export function boxResample( source: Float32Array, width: number, height: number
 	const stride = tw * 4;
 	for ( let y = 0; y < th; y ++ ) {
 
-		const first = down.start[ y ], n = down.count[ y ], w0 = y * down.span, outRow = y * stride;
-		for ( let k = 0; k < n; k ++ ) {
+		const outRow = y * stride;
+		for ( let t = y * down.span, end = t + down.span; t < end; t ++ ) {
 
-			const w = down.weights[ w0 + k ], inRow = ( first + k ) * stride;
+			const w = down.weights[ t ];
+			if ( w === 0 ) continue;
+			const inRow = down.index[ t ] * stride;
 			for ( let i = 0; i < stride; i ++ ) out[ outRow + i ] += w * rows[ inRow + i ];
 
 		}
@@ -117,23 +168,33 @@ export function boxResample( source: Float32Array, width: number, height: number
 
 }
 
+/** The Gaussian to add, in source texels, to go from a level with σ `had` (its own texels) to one `ratio` × coarser. */
+function addedSigma( ratio: number, had: number ): number {
+
+	return Math.sqrt( Math.max( 0, ( MIP_SIGMA * ratio ) ** 2 - had * had ) );
+
+}
+
 /** Every level from the float image `level0` (4 channels) down, each encoded by `encode`. */
 function pyramid(
-	first: Uint8Array, level0: Float32Array, width: number, height: number,
+	first: Uint8Array, level0: Float32Array, width: number, height: number, wrap: boolean,
 	encode: ( values: Float32Array, out: Uint8Array ) => void,
 ): MipLevel[] {
 
 	const sizes = mipSizes( width, height );
 	const levels: MipLevel[] = [ { width, height, data: first } ];
-	let values = level0, w = width, h = height;
+	const values: Float32Array[] = [ level0 ];
 	for ( let k = 1; k < sizes.length; k ++ ) {
 
-		const [ tw, th ] = sizes[ k ];
-		values = boxResample( values, w, h, tw, th );
-		w = tw;
-		h = th;
+		const j = Math.max( 0, k - 2 );
+		const [ sw, sh ] = sizes[ j ], [ tw, th ] = sizes[ k ];
+		// Level 0 is the map (no Gaussian yet); a level whose side stopped at 1 texel has all of it.
+		const hadX = j === 0 ? 0 : MIP_SIGMA, hadY = j === 0 ? 0 : MIP_SIGMA;
+		const level = gaussianResample( values[ j ], sw, sh, tw, th,
+			addedSigma( sw / tw, hadX ), addedSigma( sh / th, hadY ), wrap );
+		values.push( level );
 		const data = new Uint8Array( tw * th * 4 );
-		encode( values, data );
+		encode( level, data );
 		levels.push( { width: tw, height: th, data } );
 
 	}
@@ -146,9 +207,10 @@ const toByte = ( value: number ): number => Math.min( 255, Math.max( 0, Math.rou
 
 /**
  * Mip levels of a web normal map (RGB = (n + 1) / 2, A = gloss): level 0 is `rgba` itself; each
- * coarser level holds the mean unit normal under each texel, un-normalised, and the mean gloss.
+ * coarser level holds the weighted mean unit normal around each texel, un-normalised, and the mean
+ * gloss. `tiles`: the map is a repeat tile (filtered round its edges), else clamped at them.
  */
-export function normalMips( rgba: Uint8Array, width: number, height: number ): MipLevel[] {
+export function normalMips( rgba: Uint8Array, width: number, height: number, tiles = true ): MipLevel[] {
 
 	const count = width * height;
 	const vectors = new Float32Array( count * 4 );
@@ -161,7 +223,7 @@ export function normalMips( rgba: Uint8Array, width: number, height: number ): M
 
 	}
 
-	return pyramid( rgba, vectors, width, height, ( values, out ) => {
+	return pyramid( rgba, vectors, width, height, tiles, ( values, out ) => {
 
 		for ( let i = 0; i < values.length; i += 4 ) {
 
@@ -192,8 +254,8 @@ export function linearToSrgb( c: number ): number {
 
 const SRGB_TO_LINEAR = Float32Array.from( { length: 256 }, ( _, v ) => srgbToLinear( v / 255 ) );
 
-/** Mip levels of an sRGB albedo map (alpha: the mask): colour averaged in linear light. */
-export function albedoMips( rgba: Uint8Array, width: number, height: number ): MipLevel[] {
+/** Mip levels of an sRGB albedo map (alpha: the mask): colour averaged in linear light; `tiles` as for `normalMips`. */
+export function albedoMips( rgba: Uint8Array, width: number, height: number, tiles = true ): MipLevel[] {
 
 	const linear = new Float32Array( width * height * 4 );
 	for ( let i = 0; i < linear.length; i += 4 ) {
@@ -205,7 +267,7 @@ export function albedoMips( rgba: Uint8Array, width: number, height: number ): M
 
 	}
 
-	return pyramid( rgba, linear, width, height, ( values, out ) => {
+	return pyramid( rgba, linear, width, height, tiles, ( values, out ) => {
 
 		for ( let i = 0; i < values.length; i += 4 ) {
 

@@ -11,9 +11,10 @@ export type MapsPhase = 'preview' | 'ready';
 export function fetchMapLevel( plan: MapPlan, level: number, signal?: AbortSignal ): Promise<[ MapImage, MapImage ]> {
 
 	const { albedo, normal } = plan.levels;
+	const tiles = plan.source === 'tile';
 	const pair = Promise.all( [
-		fetchMap( albedo[ Math.min( level, albedo.length - 1 ) ], 'albedo', 'albedo map', signal ),
-		fetchMap( normal[ Math.min( level, normal.length - 1 ) ], 'normal', 'normal map', signal ),
+		fetchMap( albedo[ Math.min( level, albedo.length - 1 ) ], 'albedo', 'albedo map', tiles, signal ),
+		fetchMap( normal[ Math.min( level, normal.length - 1 ) ], 'normal', 'normal map', tiles, signal ),
 	] );
 	// Whichever half arrived is freed when the other fails.
 	pair.catch( () => undefined );

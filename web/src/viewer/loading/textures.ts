@@ -3,6 +3,7 @@ import {
 } from 'three';
 
 import { MipChain, MipLoader } from './MipLoader.js';
+import { MIP_LOD_BIAS } from './normalMips.js';
 
 /** A map as loaded: its mip chain built on the CPU, or (where workers cannot read texels) a bitmap. */
 export type MapImage = MipChain | ImageBitmap;
@@ -60,17 +61,18 @@ export async function fetchBitmap( url: string, what: string, signal?: AbortSign
 
 /**
  * Fetches a map and builds its mip levels in the page's map worker (normals averaged as vectors,
- * albedo in linear light: `normalMips.ts`); where the browser cannot do that in a worker, the map as an
+ * albedo in linear light, each level a Gaussian low-pass: `normalMips.ts`; `tiles`: the map is a
+ * repeat tile, filtered round its edges); where the browser cannot do that in a worker, the map as an
  * ImageBitmap, whose mipmaps the GPU makes.
  */
-export async function fetchMap( url: string, kind: MapKind, what: string, signal?: AbortSignal ): Promise<MapImage> {
+export async function fetchMap( url: string, kind: MapKind, what: string, tiles: boolean, signal?: AbortSignal ): Promise<MapImage> {
 
 	const loader = MipLoader.get();
 	if ( loader ) {
 
 		try {
 
-			return await loader.load( url, kind, signal );
+			return await loader.load( url, kind, tiles, signal );
 
 		} catch ( error ) {
 
@@ -89,6 +91,8 @@ export async function fetchMap( url: string, kind: MapKind, what: string, signal
 /**
  * A repeating, mipmapped texture of a map: sRGB for albedo, linear data for normals; trilinear, and
  * anisotropic as the viewer sets it. A mip chain is uploaded level by level as it is (no GPU mipmaps).
+ * `userData.lodBias` is the LOD bias the materials sample it with: MIP_LOD_BIAS for the chain's
+ * Gaussian levels (see `normalMips.ts`), 0 for the GPU's own box mipmaps.
  */
 export function mapTexture( image: MapImage, kind: MapKind, anisotropy = 1 ): Texture {
 
@@ -97,12 +101,14 @@ export function mapTexture( image: MapImage, kind: MapKind, anisotropy = 1 ): Te
 		const [ first ] = image.levels;
 		const texture = new DataTexture( first.data, first.width, first.height );
 		texture.mipmaps = image.levels.map( ( level ) => ( { data: level.data, width: level.width, height: level.height } ) ) as unknown as typeof texture.mipmaps;
+		texture.userData.lodBias = MIP_LOD_BIAS;
 		return settings( texture, kind, anisotropy, false );
 
 	}
 
 	const bitmap = image;
 	const texture = settings( new Texture( bitmap ), kind, anisotropy, true );
+	texture.userData.lodBias = 0;
 	// The bitmap is the texture's only copy once uploaded; free it with the texture.
 	texture.addEventListener( 'dispose', () => bitmap.close() );
 	return texture;

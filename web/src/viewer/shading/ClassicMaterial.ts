@@ -1,5 +1,6 @@
 import { Color, DoubleSide, ShaderMaterial, Texture, Vector2, Vector4 } from 'three';
 
+import { MAP_LOD_BIAS_GLSL } from './mapLodBias.js';
 import { NORMAL_VARIANCE_GLSL } from './normalVariance.js';
 import { MAPPED_NORMAL_GLSL, TANGENT_FRAME_VARYINGS, TANGENT_FRAME_VERTEX_SHADER } from './tangentFrame.js';
 
@@ -27,17 +28,17 @@ const fragmentShader = /* glsl */`
 	uniform float ambient;
 	uniform float specularPower;
 	uniform float specularStrength;
-
+	${ MAP_LOD_BIAS_GLSL }
 	${ TANGENT_FRAME_VARYINGS }
 	${ MAPPED_NORMAL_GLSL }
 	${ NORMAL_VARIANCE_GLSL }
 
 	void main() {
 
-		vec4 albedo = texture2D( albedoMap, vUv );
+		vec4 albedo = texture2D( albedoMap, vUv, albedoLodBias );
 		if ( albedo.a < 0.5 ) discard; // the transparency map trims the surface
 
-		vec4 normalTexel = texture2D( normalMap, vUv );
+		vec4 normalTexel = texture2D( normalMap, vUv, normalLodBias );
 		vec3 tangentNormal = normalTexel.xyz * 2.0 - 1.0;
 		float gloss = normalTexel.a;
 		// Toksvig: where the relief under a pixel varies, the filtered (mipmapped) normal is shorter than
@@ -100,6 +101,8 @@ export class ClassicMaterial extends ShaderMaterial {
 			uniforms: {
 				albedoMap: { value: options.albedoMap ?? null },
 				normalMap: { value: options.normalMap ?? null },
+				albedoLodBias: { value: 0 },
+				normalLodBias: { value: 0 },
 				uvScale: { value: new Vector2( 1 / repeat.x, 1 / repeat.y ) },
 				lightPosition: { value: new Vector4( 0, 0, 1, 0 ) },
 				lightColor: { value: new Color( 1, 1, 1 ) },
@@ -109,6 +112,15 @@ export class ClassicMaterial extends ShaderMaterial {
 				specularStrength: { value: options.specularStrength ?? 0.6 },
 			},
 		} );
+
+	}
+
+	/** Sets the LOD biases the maps are sampled with (see `mapLodBias.ts`). */
+	setLodBias( albedo: number, normal: number ): this {
+
+		this.uniforms.albedoLodBias.value = albedo;
+		this.uniforms.normalLodBias.value = normal;
+		return this;
 
 	}
 

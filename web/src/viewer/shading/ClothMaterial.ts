@@ -1,6 +1,7 @@
 import { Color, DoubleSide, MeshPhysicalMaterial, Texture } from 'three';
 
 import { filteredDiffuse } from './filteredDiffuse.js';
+import { biasedMapSamples } from './mapLodBias.js';
 import { NORMAL_VARIANCE_GLSL } from './normalVariance.js';
 
 export interface ClothMaterialOptions {
@@ -31,6 +32,10 @@ export class ClothMaterial extends MeshPhysicalMaterial {
 	/** Read by the shader: change it and the next frame uses it. */
 	readonly glossUniform: { value: number };
 
+	/** The LOD biases the albedo and normal maps are sampled with (see `mapLodBias.ts`). */
+	readonly albedoLodBias = { value: 0 };
+	readonly normalLodBias = { value: 0 };
+
 	constructor( options: ClothMaterialOptions = {} ) {
 
 		super( {
@@ -52,6 +57,8 @@ export class ClothMaterial extends MeshPhysicalMaterial {
 	override onBeforeCompile( shader: { uniforms: Record<string, { value: unknown }>; fragmentShader: string } ): void {
 
 		shader.uniforms.glossEffect = this.glossUniform;
+		shader.uniforms.albedoLodBias = this.albedoLodBias;
+		shader.uniforms.normalLodBias = this.normalLodBias;
 		shader.fragmentShader = 'uniform float glossEffect;\n' + NORMAL_VARIANCE_GLSL + shader.fragmentShader.replace(
 			'#include <roughnessmap_fragment>',
 			`float roughnessFactor = roughness;
@@ -62,13 +69,13 @@ export class ClothMaterial extends MeshPhysicalMaterial {
 				roughnessFactor = varianceRoughness( roughnessFactor, normalTexel.xyz * 2.0 - 1.0 );
 			#endif`,
 		);
-		shader.fragmentShader = filteredDiffuse( shader.fragmentShader );
+		shader.fragmentShader = biasedMapSamples( filteredDiffuse( shader.fragmentShader ) );
 
 	}
 
 	override customProgramCacheKey(): string {
 
-		return 'selvedge-cloth-variance';
+		return 'selvedge-cloth-variance-bias';
 
 	}
 

@@ -1,9 +1,11 @@
 import { DoubleSide, ShaderMaterial, Texture, Vector2 } from 'three';
 
+import { MAP_LOD_BIAS_GLSL } from './mapLodBias.js';
 import { MAPPED_NORMAL_GLSL, TANGENT_FRAME_VARYINGS, TANGENT_FRAME_VERTEX_SHADER } from './tangentFrame.js';
 
 const fragmentShader = /* glsl */`
 	uniform sampler2D normalMap;
+	${ MAP_LOD_BIAS_GLSL }
 
 	${ TANGENT_FRAME_VARYINGS }
 	${ MAPPED_NORMAL_GLSL }
@@ -12,7 +14,7 @@ const fragmentShader = /* glsl */`
 
 		// The filtered normal as it is, not renormalised: far away a pixel shows the mean of the normals
 		// under it (what the same view drawn finer and averaged shows), not the direction alone.
-		vec3 tangentNormal = texture2D( normalMap, vUv ).xyz * 2.0 - 1.0;
+		vec3 tangentNormal = texture2D( normalMap, vUv, normalLodBias ).xyz * 2.0 - 1.0;
 		vec3 n = mappedNormal( tangentNormal ) * length( tangentNormal );
 		// Data, not colour: (n + 1) / 2 as it is, no output colour-space conversion.
 		gl_FragColor = vec4( n * 0.5 + 0.5, 1.0 );
@@ -38,9 +40,19 @@ export class NormalsMaterial extends ShaderMaterial {
 			side: DoubleSide,
 			uniforms: {
 				normalMap: { value: normalMap },
+				albedoLodBias: { value: 0 },
+				normalLodBias: { value: 0 },
 				uvScale: { value: new Vector2( 1 / repeatMm.x, 1 / repeatMm.y ) },
 			},
 		} );
+
+	}
+
+	/** Sets the LOD bias the normal map is sampled with (see `mapLodBias.ts`). */
+	setLodBias( normal: number ): this {
+
+		this.uniforms.normalLodBias.value = normal;
+		return this;
 
 	}
 
