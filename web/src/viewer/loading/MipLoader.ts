@@ -34,14 +34,15 @@ export class MipChain {
 }
 
 interface Waiting {
-	resolve: ( chain: MipChain ) => void;
-	reject: ( reply: { error: string; unsupported?: boolean } ) => void;
+	resolve: ( chains: [ MipChain, MipChain ] ) => void;
+	reject: ( reply: { error: string; which?: 'albedo' | 'normal'; unsupported?: boolean } ) => void;
 }
 
 /**
- * The page's one map worker (`mipWorker.ts`): `load` fetches a map there and resolves with its mip
- * chain (`tiles`: the map is a repeat tile, its levels filtered round its edges). Rejects with `{ error, unsupported }` — unsupported when the browser cannot read texels in a
- * worker (no WebGL 2 on an OffscreenCanvas), so the caller falls back to the GPU's own mipmaps.
+ * The page's one map worker (`mipWorker.ts`): `load` fetches a pair of maps there (albedo and normal)
+ * and resolves with their mip chains (`tiles`: the maps are repeat tiles, their levels filtered round
+ * their edges). Rejects with `{ error, which, unsupported }` — unsupported when the browser cannot read
+ * texels in a worker (no WebGL 2 on an OffscreenCanvas), so the caller falls back to the GPU's own mipmaps.
  */
 export class MipLoader {
 
@@ -60,7 +61,7 @@ export class MipLoader {
 			const waiting = this.waiting.get( reply.id );
 			if ( ! waiting ) return;
 			this.waiting.delete( reply.id );
-			if ( 'levels' in reply ) waiting.resolve( new MipChain( reply.levels ) );
+			if ( 'albedo' in reply ) waiting.resolve( [ new MipChain( reply.albedo ), new MipChain( reply.normal ) ] );
 			else waiting.reject( reply );
 
 		};
@@ -91,7 +92,7 @@ export class MipLoader {
 
 	}
 
-	load( url: string, kind: 'albedo' | 'normal', tiles: boolean, signal?: AbortSignal ): Promise<MipChain> {
+	load( albedoUrl: string, normalUrl: string, tiles: boolean, signal?: AbortSignal ): Promise<[ MipChain, MipChain ]> {
 
 		const id = this.next ++;
 		return new Promise( ( resolve, reject ) => {
@@ -111,7 +112,7 @@ export class MipLoader {
 
 			}, { once: true } );
 			this.waiting.set( id, { resolve, reject } );
-			this.worker.postMessage( { id, url, kind, tiles } satisfies MipRequest );
+			this.worker.postMessage( { id, albedoUrl, normalUrl, tiles } satisfies MipRequest );
 
 		} );
 

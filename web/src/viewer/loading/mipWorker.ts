@@ -1,7 +1,8 @@
-// The map worker: fetches a map, decodes it exactly as stored (no premultiplied alpha: the normal
-// map's alpha is gloss, and a 2D canvas would zero the normals where it is 0; no colour conversion),
-// reads its texels back through a WebGL 2 texture of its own OffscreenCanvas, and builds the mip levels
-// (`normalMips.ts`) — all off the main thread. Answers `MipReply`; transfers the levels' buffers.
+// The map worker: fetches a pair of maps (albedo and normal), decodes each exactly as stored (no
+// premultiplied alpha: the normal map's alpha is gloss, and a 2D canvas would zero the normals where
+// it is 0; no colour conversion), reads its texels back through a WebGL 2 texture of its own
+// OffscreenCanvas, and builds the mip levels (`normalMips.ts`; the normal map's weighted by the
+// albedo's luminance) — all off the main thread. Answers `MipReply`; transfers the levels' buffers.
 
 import { albedoMips, normalMips, type MipLevel } from './normalMips.js';
 
@@ -9,15 +10,16 @@ export interface MipRequest {
 	id: number;
 	/** Set: cancel request `id`. */
 	cancel?: boolean;
-	url?: string;
-	kind?: 'albedo' | 'normal';
-	/** The map is a repeat tile: its levels are filtered round its edges (else clamped at them). */
+	/** The pair of maps drawn together (the albedo weighs the normal map's levels: `normalMips.ts`). */
+	albedoUrl?: string;
+	normalUrl?: string;
+	/** The maps are repeat tiles: their levels are filtered round their edges (else clamped at them). */
 	tiles?: boolean;
 }
 
 export type MipReply =
-	| { id: number; levels: MipLevel[] }
-	| { id: number; error: string; unsupported?: boolean };
+	| { id: number; albedo: MipLevel[]; normal: MipLevel[] }
+	| { id: number; error: string; which?: 'albedo' | 'normal'; unsupported?: boolean };
 
 const scope = self as unknown as {
 	onmessage: ( ( event: MessageEvent<MipRequest> ) => void ) | null;
@@ -58,9 +60,9 @@ function readTexels( bitmap: ImageBitmap ): Uint8Array | null {
 
 }
 
-async function build( request: MipRequest, signal: AbortSignal ): Promise<MipReply> {
+/** A map's texels, or what went wrong. */
+async function texelsOf( url: string, signal: AbortSignal ): Promise<{ texels: Uint8Array; width: number; height: number } | { error: string; unsupported?: boolean }> {
 
-	const { id, url = '', kind = 'albedo', tiles = true } = request;
 	let response: Response;
 	try {
 
@@ -68,11 +70,11 @@ async function build( request: MipRequest, signal: AbortSignal ): Promise<MipRep
 
 	} catch {
 
-		return { id, error: 'network error' };
+		return { error: 'network error' };
 
 	}
 
-	if ( ! response.ok ) return { id, error: `HTTP ${ response.status }` };
+	if ( ! response.ok ) return { error: `HTTP ${ response.status }` };
 	let bitmap: ImageBitmap;
 	try {
 
@@ -80,22 +82,36 @@ async function build( request: MipRequest, signal: AbortSignal ): Promise<MipRep
 
 	} catch {
 
-		return { id, error: 'not a readable image' };
+		return { error: 'not a readable image' };
 
 	}
 
 	try {
 
 		const texels = readTexels( bitmap );
-		if ( ! texels ) return { id, error: 'no WebGL 2 in workers', unsupported: true };
-		const build = kind === 'normal' ? normalMips : albedoMips;
-		return { id, levels: build( texels, bitmap.width, bitmap.height, tiles ) };
+		if ( ! texels ) return { error: 'no WebGL 2 in workers', unsupported: true };
+		return { texels, width: bitmap.width, height: bitmap.height };
 
 	} finally {
 
 		bitmap.close();
 
 	}
+
+}
+
+async function build( request: MipRequest, signal: AbortSignal ): Promise<MipReply> {
+
+	const { id, albedoUrl = '', normalUrl = '', tiles = true } = request;
+	const [ albedo, normal ] = await Promise.all( [ texelsOf( albedoUrl, signal ), texelsOf( normalUrl, signal ) ] );
+	if ( 'error' in albedo ) return { id, which: 'albedo', ...albedo };
+	if ( 'error' in normal ) return { id, which: 'normal', ...normal };
+	const weights = albedo.width === normal.width && albedo.height === normal.height ? albedo.texels : undefined;
+	return {
+		id,
+		albedo: albedoMips( albedo.texels, albedo.width, albedo.height, tiles ),
+		normal: normalMips( normal.texels, normal.width, normal.height, tiles, weights ),
+	};
 
 }
 
@@ -115,7 +131,7 @@ scope.onmessage = ( event ) => {
 
 		pending.delete( request.id );
 		if ( abort.signal.aborted ) return;
-		scope.postMessage( reply, 'levels' in reply ? reply.levels.map( ( level ) => level.data.buffer as ArrayBuffer ) : [] );
+		scope.postMessage( reply, 'albedo' in reply ? [ ...reply.albedo, ...reply.normal ].map( ( level ) => level.data.buffer as ArrayBuffer ) : [] );
 
 	}, ( error: unknown ) => {
 

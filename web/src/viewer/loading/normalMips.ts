@@ -175,29 +175,40 @@ function addedSigma( ratio: number, had: number ): number {
 
 }
 
-/** Every level from the float image `level0` (4 channels) down, each encoded by `encode`. */
-function pyramid(
-	first: Uint8Array, level0: Float32Array, width: number, height: number, wrap: boolean,
-	encode: ( values: Float32Array, out: Uint8Array ) => void,
-): MipLevel[] {
+/** Every level below the float image `level0` (4 channels), as floats: level 1 first. */
+function floatLevels( level0: Float32Array, width: number, height: number, wrap: boolean ): Float32Array[] {
 
 	const sizes = mipSizes( width, height );
-	const levels: MipLevel[] = [ { width, height, data: first } ];
 	const values: Float32Array[] = [ level0 ];
 	for ( let k = 1; k < sizes.length; k ++ ) {
 
 		const j = Math.max( 0, k - 2 );
 		const [ sw, sh ] = sizes[ j ], [ tw, th ] = sizes[ k ];
 		// Level 0 is the map (no Gaussian yet); a level whose side stopped at 1 texel has all of it.
-		const hadX = j === 0 ? 0 : MIP_SIGMA, hadY = j === 0 ? 0 : MIP_SIGMA;
-		const level = gaussianResample( values[ j ], sw, sh, tw, th,
-			addedSigma( sw / tw, hadX ), addedSigma( sh / th, hadY ), wrap );
-		values.push( level );
-		const data = new Uint8Array( tw * th * 4 );
-		encode( level, data );
-		levels.push( { width: tw, height: th, data } );
+		const had = j === 0 ? 0 : MIP_SIGMA;
+		values.push( gaussianResample( values[ j ], sw, sh, tw, th, addedSigma( sw / tw, had ), addedSigma( sh / th, had ), wrap ) );
 
 	}
+
+	return values.slice( 1 );
+
+}
+
+/** Every level from the float image `level0` (4 channels) down, each encoded by `encode`. */
+function pyramid(
+	first: Uint8Array, level0: Float32Array, width: number, height: number, wrap: boolean,
+	encode: ( values: Float32Array, out: Uint8Array, k: number ) => void,
+): MipLevel[] {
+
+	const levels: MipLevel[] = [ { width, height, data: first } ];
+	floatLevels( level0, width, height, wrap ).forEach( ( values, index ) => {
+
+		const [ tw, th ] = mipSizes( width, height )[ index + 1 ];
+		const data = new Uint8Array( tw * th * 4 );
+		encode( values, data, index + 1 );
+		levels.push( { width: tw, height: th, data } );
+
+	} );
 
 	return levels;
 
@@ -205,32 +216,62 @@ function pyramid(
 
 const toByte = ( value: number ): number => Math.min( 255, Math.max( 0, Math.round( value * 255 ) ) );
 
+/** Weights of the normals where the albedo is black: its luminance floor (the plain mean there). */
+const DARKEST = 1e-3;
+
 /**
  * Mip levels of a web normal map (RGB = (n + 1) / 2, A = gloss): level 0 is `rgba` itself; each
  * coarser level holds the weighted mean unit normal around each texel, un-normalised, and the mean
  * gloss. `tiles`: the map is a repeat tile (filtered round its edges), else clamped at them.
+ *
+ * `albedo` (sRGB, the same size, drawn with it): each normal is also weighted by the albedo's linear
+ * luminance Y there, n̄ = Σ w Y n / Σ w Y. The diffuse light of the texels under a pixel is
+ * Σ w ρ max(n·L, 0) ≈ (Σ w ρ n)·L, not (Σ w ρ)(Σ w n)·L: where the albedo and the relief go together
+ * (a twill's pale floats are its raised yarns) the product of the two filtered maps is off by their
+ * covariance. With the normal weighted by Y, ρ̄ n̄·L = (Σ w ρ n)·L wherever the albedo's chroma is
+ * the same under the pixel — at no cost to the shaders (no extra texture, no extra read). The weights
+ * are positive, so n̄ is still a convex combination of unit normals and its length still their
+ * (weighted) spread.
  */
-export function normalMips( rgba: Uint8Array, width: number, height: number, tiles = true ): MipLevel[] {
+export function normalMips( rgba: Uint8Array, width: number, height: number, tiles = true, albedo?: Uint8Array ): MipLevel[] {
 
 	const count = width * height;
+	const weighted = albedo !== undefined && albedo.length === rgba.length;
 	const vectors = new Float32Array( count * 4 );
+	const gloss = weighted ? new Float32Array( count * 4 ) : null;
 	for ( let i = 0; i < count * 4; i += 4 ) {
 
 		const x = rgba[ i ] / 127.5 - 1, y = rgba[ i + 1 ] / 127.5 - 1, z = rgba[ i + 2 ] / 127.5 - 1;
 		const length = Math.hypot( x, y, z );
-		const s = length > 1e-6 ? 1 / length : 0;
-		vectors[ i ] = x * s; vectors[ i + 1 ] = y * s; vectors[ i + 2 ] = z * s; vectors[ i + 3 ] = rgba[ i + 3 ] / 255;
+		let s = length > 1e-6 ? 1 / length : 0;
+		if ( gloss && albedo ) {
+
+			const weight = DARKEST + 0.2126 * SRGB_TO_LINEAR[ albedo[ i ] ] + 0.7152 * SRGB_TO_LINEAR[ albedo[ i + 1 ] ] + 0.0722 * SRGB_TO_LINEAR[ albedo[ i + 2 ] ];
+			s *= weight;
+			vectors[ i + 3 ] = weight;
+			gloss[ i ] = rgba[ i + 3 ] / 255;
+
+		} else {
+
+			vectors[ i + 3 ] = rgba[ i + 3 ] / 255;
+
+		}
+
+		vectors[ i ] = x * s; vectors[ i + 1 ] = y * s; vectors[ i + 2 ] = z * s;
 
 	}
 
-	return pyramid( rgba, vectors, width, height, tiles, ( values, out ) => {
+	const glossLevels = gloss ? floatLevels( gloss, width, height, tiles ) : null;
+	return pyramid( rgba, vectors, width, height, tiles, ( values, out, k ) => {
 
+		const glossLevel = glossLevels?.[ k - 1 ];
 		for ( let i = 0; i < values.length; i += 4 ) {
 
-			out[ i ] = toByte( ( values[ i ] + 1 ) * 0.5 );
-			out[ i + 1 ] = toByte( ( values[ i + 1 ] + 1 ) * 0.5 );
-			out[ i + 2 ] = toByte( ( values[ i + 2 ] + 1 ) * 0.5 );
-			out[ i + 3 ] = toByte( values[ i + 3 ] );
+			const s = glossLevel ? 1 / values[ i + 3 ] : 1;
+			out[ i ] = toByte( ( values[ i ] * s + 1 ) * 0.5 );
+			out[ i + 1 ] = toByte( ( values[ i + 1 ] * s + 1 ) * 0.5 );
+			out[ i + 2 ] = toByte( ( values[ i + 2 ] * s + 1 ) * 0.5 );
+			out[ i + 3 ] = toByte( glossLevel ? glossLevel[ i ] : values[ i + 3 ] );
 
 		}
 

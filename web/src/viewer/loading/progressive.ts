@@ -3,7 +3,7 @@
 
 import type { Viewer } from '../Viewer.js';
 import { planMaps, type MapPlan, type SampleRecord } from './sampleMaps.js';
-import { fetchMap, mapTexture, type MapImage } from './textures.js';
+import { fetchMaps, mapTexture, type MapImage } from './textures.js';
 
 export type MapsPhase = 'preview' | 'ready';
 
@@ -12,11 +12,8 @@ export function fetchMapLevel( plan: MapPlan, level: number, signal?: AbortSigna
 
 	const { albedo, normal } = plan.levels;
 	const tiles = plan.source === 'tile';
-	const pair = Promise.all( [
-		fetchMap( albedo[ Math.min( level, albedo.length - 1 ) ], 'albedo', 'albedo map', tiles, signal ),
-		fetchMap( normal[ Math.min( level, normal.length - 1 ) ], 'normal', 'normal map', tiles, signal ),
-	] );
-	// Whichever half arrived is freed when the other fails.
+	const pair = fetchMaps( albedo[ Math.min( level, albedo.length - 1 ) ], normal[ Math.min( level, normal.length - 1 ) ], tiles, signal );
+	// A failure is the caller's to handle when it awaits the pair (which may be later).
 	pair.catch( () => undefined );
 	return pair;
 

@@ -60,31 +60,38 @@ export async function fetchBitmap( url: string, what: string, signal?: AbortSign
 }
 
 /**
- * Fetches a map and builds its mip levels in the page's map worker (normals averaged as vectors,
- * albedo in linear light, each level a Gaussian low-pass: `normalMips.ts`; `tiles`: the map is a
- * repeat tile, filtered round its edges); where the browser cannot do that in a worker, the map as an
- * ImageBitmap, whose mipmaps the GPU makes.
+ * Fetches a pair of maps (albedo and normal, drawn together) and builds their mip levels in the page's
+ * map worker (normals averaged as vectors, weighted by the albedo's luminance, albedo in linear light,
+ * each level a Gaussian low-pass: `normalMips.ts`; `tiles`: the maps are repeat tiles, filtered round
+ * their edges); where the browser cannot do that in a worker, the maps as ImageBitmaps, whose mipmaps
+ * the GPU makes.
  */
-export async function fetchMap( url: string, kind: MapKind, what: string, tiles: boolean, signal?: AbortSignal ): Promise<MapImage> {
+export async function fetchMaps( albedoUrl: string, normalUrl: string, tiles: boolean, signal?: AbortSignal ): Promise<[ MapImage, MapImage ]> {
 
 	const loader = MipLoader.get();
 	if ( loader ) {
 
 		try {
 
-			return await loader.load( url, kind, tiles, signal );
+			return await loader.load( albedoUrl, normalUrl, tiles, signal );
 
 		} catch ( error ) {
 
 			if ( ( error as Error ).name === 'AbortError' ) throw error;
-			const reply = error as { error: string; unsupported?: boolean };
-			if ( ! reply.unsupported ) throw new MapLoadError( what, url, reply.error );
+			const reply = error as { error: string; which?: 'albedo' | 'normal'; unsupported?: boolean };
+			if ( ! reply.unsupported ) {
+
+				throw reply.which === 'normal'
+					? new MapLoadError( 'normal map', normalUrl, reply.error )
+					: new MapLoadError( 'albedo map', albedoUrl, reply.error );
+
+			}
 
 		}
 
 	}
 
-	return fetchBitmap( url, what, signal );
+	return Promise.all( [ fetchBitmap( albedoUrl, 'albedo map', signal ), fetchBitmap( normalUrl, 'normal map', signal ) ] );
 
 }
 
