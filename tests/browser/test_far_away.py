@@ -12,8 +12,8 @@ which fold into moiré that the GPU's mip pyramid smooths away (a box reference 
 viewer by 14 % of its mean here, mostly that moiré). The reference is therefore the pixel's area (the
 4 × 4 box) convolved with a Gaussian of σ = 0.5 plain pixels (PBRT's default pixel filter): 0.18 of
 the contrast left at the Nyquist frequency instead of the box's 0.64, and a kernel of variance
-1/12 + 1/4 = 0.33 px², close to what trilinear filtering averages at this scale (the level's box and
-the bilinear tent, blended between levels 2 and 3: 0.31 px²). The filtering is in linear light (sRGB
+1/12 + 1/4 = 0.33 px², the variance the viewer's mip levels are built to give through trilinear
+sampling (web/src/viewer/loading/normalMips.ts: Gaussian levels read at a LOD bias of −0.5). The filtering is in linear light (sRGB
 decoded) for the lit shadings, since light adds linearly; the normals view is data, not light —
 (n + 1) / 2 written as it is — so its reference averages the values as written, which is the
 encoding of the mean normal.
@@ -33,21 +33,30 @@ the light's marker left out), in those units (linear light 0…1, or the normals
    two renderers to agree to well under an 8-bit level per pixel and is not what the issue says.)
 
 Figures (printed with -s): static % of the reference's mean; d_plain vs d_ref ×1000 and the allowance.
+Three versions of the viewer: the GPU's own mipmaps (trilinear over 2 × 2 boxes); the CPU's 2 × 2 box
+levels (normals as vectors, albedo in linear light); and this code, whose levels are Gaussians
+(σ = 1/√2 of the level's texels, read at LOD bias −0.5) and whose normal levels are weighted by the
+albedo's luminance:
 
-    shading   unchanged code (trilinear over the GPU's mipmaps)   this code
-    classic   6.81 %;  d 43.7 vs 39.9, |Δ| 3.9 ≤ 4.3              5.91 %;  d 42.5 vs 39.8, |Δ| 2.7 ≤ 4.3
-    cloth     5.79 %;  d 39.8 vs 36.3, |Δ| 3.5 ≤ 4.6              4.92 %;  d 37.3 vs 36.2, |Δ| 1.1 ≤ 4.6
-    normals   2.41 %;  d 28.4 vs 20.6, |Δ| 7.8 ≤ 13.1             1.56 %;  d 26.8 vs 20.6, |Δ| 6.2 ≤ 13.1
+    shading   GPU mipmaps                    CPU box levels                 this code
+    classic   6.81 %;  d 43.7 vs 39.9, 3.9   5.91 %;  d 42.5 vs 39.8, 2.7   2.64 %;  d 39.2 vs 40.1, 0.9 ≤ 4.3
+    cloth     5.79 %;  d 39.8 vs 36.3, 3.5   4.92 %;  d 37.3 vs 36.2, 1.1   3.36 %;  d 34.5 vs 36.5, 2.0 ≤ 4.6
+    normals   2.41 %;  d 28.4 vs 20.6, 7.8   1.56 %;  d 26.8 vs 20.6, 6.2   1.92 %;  d 20.0 vs 20.9, 0.9 ≤ 13.1
 
-The shimmer measure passes in every shading, the static one in the normals view. For the lit shadings
-the static difference left is structure at the pixel scale, and it is not the normals' filtering
-(the normals view is within 1.6 %): drawing the albedo alone (ambient 1, no light) is already 4.7 %
-from its reference — trilinear sampling of a mip level about a pixel wide aliases the weave's
-texel-scale contrast — and the rest is the product of albedo and relief under a pixel (the cream
-floats are the raised yarns), which no separately filtered pair of maps can give. A simulation of the
-same pipeline in NumPy (it reproduces the 4.7 %) put a 3 × 3-tap Gaussian texture filter at ~4.3 %
-lit and per-tap shading at ~3.1 %, at 9× the texture reads; neither meets 3 % on this fabric. Those
-two cases are strict expected failures: they pass (and then fail as XPASS, to be made plain tests)
+(The reference's d moved a little with the code: it is drawn by the same viewer, at 1.2 texels a pixel.)
+What the two changes did. A 2 × 2 box level keeps 0.64 of the contrast at its Nyquist frequency, which
+trilinear sampling shows as aliasing of the weave's texel-scale contrast: the albedo drawn alone was
+4.7 % from its reference. The Gaussian levels remove it before it is sampled (0.085 left there): with
+them alone classic was 3.83 %, cloth 3.81 %, the normals view 0.51 %, and every shading's d within 1.6
+of its reference's. The rest of the lit difference was the albedo and the relief varying together
+under a pixel (the cream floats are the raised yarns): the diffuse light's mean is E[ρ n]·L, not
+E[ρ] E[n]·L, and weighting the normals by the albedo's luminance gives the first from the two maps as
+they are (no extra texture read). That weighting moves the normals view, which shows the stored mean
+normal, away from the plain mean it is compared with (0.51 → 1.92 %, well within 3 %). Cloth is not
+yet under 3 %; what is left is most likely its sheen and specular lobes, which the albedo does not
+scale (the weighted normal is slightly wrong for them) and whose widening by the normals' spread only
+approximates the mean of the texels' own lobes (without the sheen's widening cloth is at 3.70 %).
+Its case is a strict expected failure: it passes (and then fails as XPASS, to be made a plain test)
 only when the viewer really gets there; the targets are not loosened.
 """
 
@@ -189,11 +198,11 @@ def _measure(viewer, mask: np.ndarray, shading: str) -> dict[str, float]:
     return figures
 
 
-#: The lit shadings' static difference is over 3 % on this fabric (see the module's docstring): strict, so a
-#: viewer that gets there turns them into failures to be made plain tests.
-_NOT_YET = pytest.mark.xfail(strict=True, reason="trilinear filtering aliases the twill's texel-scale contrast "
-                             "(the albedo alone is 4.7 % from its reference): not met yet, see the docstring")
-STATIC_CASES = [pytest.param("classic", marks=_NOT_YET), pytest.param("cloth", marks=_NOT_YET), "normals"]
+#: The cloth shading's static difference is over 3 % on this fabric (see the module's docstring): strict, so a
+#: viewer that gets there turns it into a failure to be made a plain test.
+_NOT_YET = pytest.mark.xfail(strict=True, reason="cloth is 3.4 % from its reference (most likely its sheen and "
+                             "specular lobes of the filtered normal): not met yet, see the docstring")
+STATIC_CASES = ["classic", pytest.param("cloth", marks=_NOT_YET), "normals"]
 
 
 @pytest.mark.parametrize("shading", STATIC_CASES)

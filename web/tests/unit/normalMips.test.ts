@@ -79,6 +79,46 @@ describe( 'normalMips', () => {
 
 } );
 
+describe( 'normalMips weighted by the albedo', () => {
+
+	it( 'weights each normal by the albedo\'s luminance, so ρ̄ n̄ is the mean of ρ n', () => {
+
+		// Stripes one texel wide: tilted +30° under white, −30° under 18 % grey (linear). The mean of ρ n is
+		// (1 · n₊ + 0.18 · n₋) / 2 and ρ̄ = 0.59, so n̄ = (n₊ + 0.18 n₋) / 1.18: x = sin 30° · 0.82 / 1.18.
+		const tilt = Math.PI / 6, grey = Math.round( linearToSrgb( 0.18 ) * 255 );
+		const rgba = normalMap( 8, 8, ( x ) => [ ( x % 2 ? - 1 : 1 ) * Math.sin( tilt ), 0, Math.cos( tilt ) ], 200 );
+		const albedo = new Uint8Array( 8 * 8 * 4 );
+		for ( let i = 0; i < 64; i ++ ) {
+
+			const v = i % 2 ? grey : 255;
+			albedo.set( [ v, v, v, 255 ], i * 4 );
+
+		}
+
+		const y = srgbToLinear( grey / 255 );
+		const weighted = normalMips( rgba, 8, 8, true, albedo ), plain = normalMips( rgba, 8, 8, true );
+		for ( const level of weighted.slice( 1 ) ) {
+
+			for ( let i = 0; i < level.data.length; i += 4 ) {
+
+				const [ x, , z ] = decoded( level.data, i );
+				expect( x ).toBeCloseTo( Math.sin( tilt ) * ( 1 - y ) / ( 1 + y ), 1 );
+				expect( z ).toBeCloseTo( Math.cos( tilt ), 1 );
+				expect( level.data[ i + 3 ] ).toBe( 200 ); // gloss is not weighted
+
+			}
+
+		}
+
+		// Without the albedo it is the plain mean (the stripes cancel).
+		for ( const level of plain.slice( 1 ) ) expect( Math.abs( decoded( level.data, 0 )[ 0 ] ) ).toBeLessThan( 0.01 );
+		// An albedo of another size is not used.
+		expect( normalMips( rgba, 8, 8, true, new Uint8Array( 4 ) )[ 1 ].data ).toEqual( plain[ 1 ].data );
+
+	} );
+
+} );
+
 describe( 'albedoMips', () => {
 
 	it( 'averages colour in linear light, not in sRGB code values', () => {

@@ -10,7 +10,8 @@
 // the shaders turn into a wider highlight and added roughness (`shading/normalVariance.ts`), and
 // the factor by which the mean of max(n·L, 0) falls short of the mean normal's own n̂·L. Because
 // the GPU's trilinear and anisotropic taps also average the stored vectors linearly, a sample between
-// texels and levels keeps that meaning. Gloss (alpha) is averaged as a plain value.
+// texels and levels keeps that meaning. Given the albedo drawn with it, each normal is also weighted by
+// the albedo's luminance (see `normalMips`). Gloss (alpha) is averaged as a plain value.
 //
 // Albedo levels. sRGB is decoded to linear light, averaged with the same weights, and encoded again (the GPU's own mip
 // generation for sRGB textures is not specified to do that), alpha (the mask) averaged as it is.

@@ -13,7 +13,8 @@ const fragmentShader = /* glsl */`
 	void main() {
 
 		// The filtered normal as it is, not renormalised: far away a pixel shows the mean of the normals
-		// under it (what the same view drawn finer and averaged shows), not the direction alone.
+		// under it (what the same view drawn finer and averaged shows), not the direction alone — the
+		// mean weighted by the albedo's luminance, as the levels store it for the diffuse light.
 		vec3 tangentNormal = texture2D( normalMap, vUv, normalLodBias ).xyz * 2.0 - 1.0;
 		vec3 n = mappedNormal( tangentNormal ) * length( tangentNormal );
 		// Data, not colour: (n + 1) / 2 as it is, no output colour-space conversion.
