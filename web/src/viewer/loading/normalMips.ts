@@ -117,40 +117,54 @@ function gaussianTaps( source: number, target: number, sigma: number, wrap: bool
 }
 
 /**
- * Resamples a 4-channel float image to `tw` × `th` through a separable Gaussian of `sigmaX` × `sigmaY`
- * source texels (rows first, then columns), wrapping round its edges or clamped. Returns a new array.
+ * Resamples a float image of `channels` channels (4 unless told) to `tw` × `th` through a separable
+ * Gaussian of `sigmaX` × `sigmaY` source texels (rows first, then columns), wrapping round its edges or
+ * clamped. Returns a new array.
  */
 export function gaussianResample(
 	source: Float32Array, width: number, height: number, tw: number, th: number,
-	sigmaX: number, sigmaY: number, wrap: boolean,
+	sigmaX: number, sigmaY: number, wrap: boolean, channels = 4,
 ): Float32Array {
 
 	const across = gaussianTaps( width, tw, sigmaX, wrap ), down = gaussianTaps( height, th, sigmaY, wrap );
-	const rows = new Float32Array( tw * height * 4 );
+	const rows = new Float32Array( tw * height * channels );
 	for ( let y = 0; y < height; y ++ ) {
 
-		const inRow = y * width * 4, outRow = y * tw * 4;
+		const inRow = y * width * channels, outRow = y * tw * channels;
 		for ( let x = 0; x < tw; x ++ ) {
 
-			let r = 0, g = 0, b = 0, a = 0;
-			for ( let t = x * across.span, end = t + across.span; t < end; t ++ ) {
+			const q = outRow + x * channels;
+			if ( channels === 4 ) {
 
-				const w = across.weights[ t ];
-				if ( w === 0 ) continue;
-				const p = inRow + across.index[ t ] * 4;
-				r += w * source[ p ]; g += w * source[ p + 1 ]; b += w * source[ p + 2 ]; a += w * source[ p + 3 ];
+				let r = 0, g = 0, b = 0, a = 0;
+				for ( let t = x * across.span, end = t + across.span; t < end; t ++ ) {
+
+					const w = across.weights[ t ];
+					if ( w === 0 ) continue;
+					const p = inRow + across.index[ t ] * 4;
+					r += w * source[ p ]; g += w * source[ p + 1 ]; b += w * source[ p + 2 ]; a += w * source[ p + 3 ];
+
+				}
+
+				rows[ q ] = r; rows[ q + 1 ] = g; rows[ q + 2 ] = b; rows[ q + 3 ] = a;
+
+			} else {
+
+				for ( let t = x * across.span, end = t + across.span; t < end; t ++ ) {
+
+					const w = across.weights[ t ], p = inRow + across.index[ t ] * channels;
+					for ( let c = 0; c < channels; c ++ ) rows[ q + c ] += w * source[ p + c ];
+
+				}
 
 			}
-
-			const q = outRow + x * 4;
-			rows[ q ] = r; rows[ q + 1 ] = g; rows[ q + 2 ] = b; rows[ q + 3 ] = a;
 
 		}
 
 	}
 
-	const out = new Float32Array( tw * th * 4 );
-	const stride = tw * 4;
+	const out = new Float32Array( tw * th * channels );
+	const stride = tw * channels;
 	for ( let y = 0; y < th; y ++ ) {
 
 		const outRow = y * stride;
@@ -176,8 +190,8 @@ function addedSigma( ratio: number, had: number ): number {
 
 }
 
-/** Every level below the float image `level0` (4 channels), as floats: level 1 first. */
-function floatLevels( level0: Float32Array, width: number, height: number, wrap: boolean ): Float32Array[] {
+/** Every level below the float image `level0` (`channels` channels), as floats: level 1 first. */
+function floatLevels( level0: Float32Array, width: number, height: number, wrap: boolean, channels = 4 ): Float32Array[] {
 
 	const sizes = mipSizes( width, height );
 	const values: Float32Array[] = [ level0 ];
@@ -187,7 +201,7 @@ function floatLevels( level0: Float32Array, width: number, height: number, wrap:
 		const [ sw, sh ] = sizes[ j ], [ tw, th ] = sizes[ k ];
 		// Level 0 is the map (no Gaussian yet); a level whose side stopped at 1 texel has all of it.
 		const had = j === 0 ? 0 : MIP_SIGMA;
-		values.push( gaussianResample( values[ j ], sw, sh, tw, th, addedSigma( sw / tw, had ), addedSigma( sh / th, had ), wrap ) );
+		values.push( gaussianResample( values[ j ], sw, sh, tw, th, addedSigma( sw / tw, had ), addedSigma( sh / th, had ), wrap, channels ) );
 
 	}
 
@@ -239,7 +253,7 @@ export function normalMips( rgba: Uint8Array, width: number, height: number, til
 	const count = width * height;
 	const weighted = albedo !== undefined && albedo.length === rgba.length;
 	const vectors = new Float32Array( count * 4 );
-	const gloss = weighted ? new Float32Array( count * 4 ) : null;
+	const gloss = weighted ? new Float32Array( count ) : null;
 	for ( let i = 0; i < count * 4; i += 4 ) {
 
 		const x = rgba[ i ] / 127.5 - 1, y = rgba[ i + 1 ] / 127.5 - 1, z = rgba[ i + 2 ] / 127.5 - 1;
@@ -250,7 +264,7 @@ export function normalMips( rgba: Uint8Array, width: number, height: number, til
 			const weight = DARKEST + 0.2126 * SRGB_TO_LINEAR[ albedo[ i ] ] + 0.7152 * SRGB_TO_LINEAR[ albedo[ i + 1 ] ] + 0.0722 * SRGB_TO_LINEAR[ albedo[ i + 2 ] ];
 			s *= weight;
 			vectors[ i + 3 ] = weight;
-			gloss[ i ] = rgba[ i + 3 ] / 255;
+			gloss[ i / 4 ] = rgba[ i + 3 ] / 255;
 
 		} else {
 
@@ -262,7 +276,7 @@ export function normalMips( rgba: Uint8Array, width: number, height: number, til
 
 	}
 
-	const glossLevels = gloss ? floatLevels( gloss, width, height, tiles ) : null;
+	const glossLevels = gloss ? floatLevels( gloss, width, height, tiles, 1 ) : null;
 	return pyramid( rgba, vectors, width, height, tiles, ( values, out, k ) => {
 
 		const glossLevel = glossLevels?.[ k - 1 ];
@@ -272,7 +286,7 @@ export function normalMips( rgba: Uint8Array, width: number, height: number, til
 			out[ i ] = toByte( ( values[ i ] * s + 1 ) * 0.5 );
 			out[ i + 1 ] = toByte( ( values[ i + 1 ] * s + 1 ) * 0.5 );
 			out[ i + 2 ] = toByte( ( values[ i + 2 ] * s + 1 ) * 0.5 );
-			out[ i + 3 ] = toByte( glossLevel ? glossLevel[ i ] : values[ i + 3 ] );
+			out[ i + 3 ] = toByte( glossLevel ? glossLevel[ i / 4 ] : values[ i + 3 ] );
 
 		}
 
