@@ -40,7 +40,7 @@ albedo's luminance:
 
     shading   GPU mipmaps                    CPU box levels                 this code
     classic   6.81 %;  d 43.7 vs 39.9, 3.9   5.91 %;  d 42.5 vs 39.8, 2.7   2.64 %;  d 39.2 vs 40.1, 0.9 ≤ 4.3
-    cloth     5.79 %;  d 39.8 vs 36.3, 3.5   4.92 %;  d 37.3 vs 36.2, 1.1   3.36 %;  d 34.5 vs 36.5, 2.0 ≤ 4.6
+    cloth     5.79 %;  d 39.8 vs 36.3, 3.5   4.92 %;  d 37.3 vs 36.2, 1.1   2.56 %;  d 35.6 vs 36.5, 0.9 ≤ 4.6
     normals   2.41 %;  d 28.4 vs 20.6, 7.8   1.56 %;  d 26.8 vs 20.6, 6.2   1.92 %;  d 20.0 vs 20.9, 0.9 ≤ 13.1
 
 (The reference's d moved a little with the code: it is drawn by the same viewer, at 1.2 texels a pixel.)
@@ -52,12 +52,20 @@ of its reference's. The rest of the lit difference was the albedo and the relief
 under a pixel (the cream floats are the raised yarns): the diffuse light's mean is E[ρ n]·L, not
 E[ρ] E[n]·L, and weighting the normals by the albedo's luminance gives the first from the two maps as
 they are (no extra texture read). That weighting moves the normals view, which shows the stored mean
-normal, away from the plain mean it is compared with (0.51 → 1.92 %, well within 3 %). Cloth is not
-yet under 3 %; what is left is most likely its sheen and specular lobes, which the albedo does not
-scale (the weighted normal is slightly wrong for them) and whose widening by the normals' spread only
-approximates the mean of the texels' own lobes (without the sheen's widening cloth is at 3.70 %).
-Its case is a strict expected failure: it passes (and then fails as XPASS, to be made a plain test)
-only when the viewer really gets there; the targets are not loosened.
+normal, away from the plain mean it is compared with (0.51 → 1.92 %, well within 3 %).
+
+Cloth's last step was its sheen. Drawn term by term (the terms add, so plain − reference splits into
+diffuse, specular and sheen parts), cloth at 3.36 % was a sheen 37 % brighter than its reference's
+(0.0243 vs 0.0178 of linear light, +2.9 % of the reference's mean) and a diffuse 1.1 % darker, the
+specular lobe only 0.3 % under. The sheen's roughness was widened by the normals' variance the way
+Filament widens GGX's, but Charlie's roughness is an exponent of sin θh, not a slope variance: the
+wider lobe overshot the texels' mean sheen, and its larger directional albedo raised the sheen's energy
+compensation, which dimmed the diffuse. Without the widening the sheen is half its reference's (3.69 %).
+The viewer now evaluates the direct sheen's distribution at the mean of sin²θh over normals tilted
+about the filtered one with slope variance σ² (E[sin²θh] ≈ sin²θ̂h + σ² (3 cos²θ̂h − 1), first order;
+web/src/viewer/shading/filteredDiffuse.ts), and leaves the sheen roughness (so its energy compensation)
+as the material's: the sheen is 0.0133 vs 0.0172 (a little under, the power being convex), the diffuse
++0.6 %, and cloth 2.56 %. Scaling the sheen's irradiance by |n̄| as the diffuse is did not help (2.62 %).
 """
 
 from __future__ import annotations
@@ -198,14 +206,7 @@ def _measure(viewer, mask: np.ndarray, shading: str) -> dict[str, float]:
     return figures
 
 
-#: The cloth shading's static difference is over 3 % on this fabric (see the module's docstring): strict, so a
-#: viewer that gets there turns it into a failure to be made a plain test.
-_NOT_YET = pytest.mark.xfail(strict=True, reason="cloth is 3.4 % from its reference (most likely its sheen and "
-                             "specular lobes of the filtered normal): not met yet, see the docstring")
-STATIC_CASES = ["classic", pytest.param("cloth", marks=_NOT_YET), "normals"]
-
-
-@pytest.mark.parametrize("shading", STATIC_CASES)
+@pytest.mark.parametrize("shading", SHADINGS)
 def test_far_swatch_is_its_supersampled_reference(far_swatch, shading):
     figures = far_swatch(shading)
     assert figures["static"] < 0.03, \
