@@ -3,7 +3,7 @@
 
 import type { Viewer } from '../Viewer.js';
 import { planMaps, type MapPlan, type SampleRecord } from './sampleMaps.js';
-import { fetchMap, mapTexture, type MapImage } from './textures.js';
+import { fetchMaps, mapTexture, type MapImage } from './textures.js';
 
 export type MapsPhase = 'preview' | 'ready';
 
@@ -11,11 +11,9 @@ export type MapsPhase = 'preview' | 'ready';
 export function fetchMapLevel( plan: MapPlan, level: number, signal?: AbortSignal ): Promise<[ MapImage, MapImage ]> {
 
 	const { albedo, normal } = plan.levels;
-	const pair = Promise.all( [
-		fetchMap( albedo[ Math.min( level, albedo.length - 1 ) ], 'albedo', 'albedo map', signal ),
-		fetchMap( normal[ Math.min( level, normal.length - 1 ) ], 'normal', 'normal map', signal ),
-	] );
-	// Whichever half arrived is freed when the other fails.
+	const tiles = plan.source === 'tile';
+	const pair = fetchMaps( albedo[ Math.min( level, albedo.length - 1 ) ], normal[ Math.min( level, normal.length - 1 ) ], tiles, signal );
+	// A failure is the caller's to handle when it awaits the pair (which may be later).
 	pair.catch( () => undefined );
 	return pair;
 

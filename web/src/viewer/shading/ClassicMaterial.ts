@@ -1,6 +1,7 @@
 import { Color, DoubleSide, ShaderMaterial, Texture, Vector2, Vector4 } from 'three';
 
 import type { ShadingParams } from './fittedMaterial.js';
+import { MAP_LOD_BIAS_GLSL } from './mapLodBias.js';
 import { NORMAL_VARIANCE_GLSL } from './normalVariance.js';
 import { MAPPED_NORMAL_GLSL, TANGENT_FRAME_VARYINGS, TANGENT_FRAME_VERTEX_SHADER } from './tangentFrame.js';
 
@@ -30,16 +31,17 @@ const fragmentShader = /* glsl */`
 	uniform float specularStrength;
 	uniform vec2 glossMix; // the gloss map's part in the specular weight: glossMix.x + glossMix.y · gloss
 
+	${ MAP_LOD_BIAS_GLSL }
 	${ TANGENT_FRAME_VARYINGS }
 	${ MAPPED_NORMAL_GLSL }
 	${ NORMAL_VARIANCE_GLSL }
 
 	void main() {
 
-		vec4 albedo = texture2D( albedoMap, vUv );
+		vec4 albedo = texture2D( albedoMap, vUv, albedoLodBias );
 		if ( albedo.a < 0.5 ) discard; // the transparency map trims the surface
 
-		vec4 normalTexel = texture2D( normalMap, vUv );
+		vec4 normalTexel = texture2D( normalMap, vUv, normalLodBias );
 		vec3 tangentNormal = normalTexel.xyz * 2.0 - 1.0;
 		float gloss = glossMix.x + glossMix.y * normalTexel.a;
 		// Toksvig: where the relief under a pixel varies, the filtered (mipmapped) normal is shorter than
@@ -102,6 +104,8 @@ export class ClassicMaterial extends ShaderMaterial {
 			uniforms: {
 				albedoMap: { value: options.albedoMap ?? null },
 				normalMap: { value: options.normalMap ?? null },
+				albedoLodBias: { value: 0 },
+				normalLodBias: { value: 0 },
 				uvScale: { value: new Vector2( 1 / repeat.x, 1 / repeat.y ) },
 				lightPosition: { value: new Vector4( 0, 0, 1, 0 ) },
 				lightColor: { value: new Color( 1, 1, 1 ) },
@@ -128,6 +132,15 @@ export class ClassicMaterial extends ShaderMaterial {
 		if ( ! params.glossNormalised ) mix.set( 0, 1 );
 		else if ( glossMean !== null && glossMean > 1 / 255 ) mix.set( 0, 1 / glossMean );
 		else mix.set( 1, 0 );
+		return this;
+
+	}
+
+	/** Sets the LOD biases the maps are sampled with (see `mapLodBias.ts`). */
+	setLodBias( albedo: number, normal: number ): this {
+
+		this.uniforms.albedoLodBias.value = albedo;
+		this.uniforms.normalLodBias.value = normal;
 		return this;
 
 	}
