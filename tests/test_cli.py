@@ -19,8 +19,9 @@ from .conftest import dome_normals, render_lambert, write_toml_capture
 SELVEDGE = Path(sys.executable).with_name("selvedge")
 
 
-def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run([str(SELVEDGE), *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=120)
+def run(*args: str, cwd: Path | None = None, timeout: float = 120) -> subprocess.CompletedProcess:
+    """The CLI as a user runs it; ``timeout`` bounds a hung command (a bound, not a speed check)."""
+    return subprocess.run([str(SELVEDGE), *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=timeout)
 
 
 def assert_user_error(result: subprocess.CompletedProcess, fragment: str) -> None:
@@ -254,14 +255,15 @@ def test_synth_then_demo(tmp_path):
     assert result.returncode == 0, result.stderr
     assert (tmp_path / "twill" / "capture.toml").is_file() and (tmp_path / "twill" / "truth" / "normal.tif").is_file()
     assert_user_error(run("synth", tmp_path / "x", "--kind", "velvet"), "unknown kind")
-    demo = run("demo", tmp_path / "demo", "--no-serve", "--size", "128")
+    # 15 captures, each with the joint shading fit: minutes on a busy 2-core machine.
+    demo = run("demo", tmp_path / "demo", "--no-serve", "--size", "128", timeout=900)
     assert demo.returncode == 0, demo.stderr
     assert "mean normal error vs ground truth" in demo.stdout
     error = float(demo.stdout.split("ground truth")[1].split("°")[0])
     assert error < 2.0
     assert (tmp_path / "demo" / "maps" / "report.html").is_file()
     assert "(15 samples)" in demo.stdout
-    again = run("demo", tmp_path / "demo", "--no-serve", "--size", "128")  # idempotent: nothing added twice
+    again = run("demo", tmp_path / "demo", "--no-serve", "--size", "128", timeout=900)  # idempotent: nothing added twice
     assert again.returncode == 0 and "(15 samples)" in again.stdout
 
 

@@ -491,29 +491,10 @@ def fit_shading_pixels(
     saturation, min_shading, significance, anisotropy_floor, joint
         As in :func:`fit_shading`.
     """
-    obs = np.asarray(observations, np.float64)
-    if obs.ndim == 2:
-        obs = obs[..., None]
-    if obs.ndim != 3:
-        raise ValueError(f"observations must have shape (K, P) or (K, P, C), got {obs.shape}; flatten the images")
-    K, P, C = obs.shape
-    L = np.asarray(lights, np.float64)
-    if L.shape not in ((K, 3), (K, P, 3)):
-        raise ValueError(f"lights must have shape (K, 3) = ({K}, 3) or (K, P, 3), got {L.shape}; "
-                         "give one direction per photograph")
-    if K < 4:
-        raise ValueError(f"the shading fit needs at least 4 photographs under different lights, got {K}; "
+    obs, L, n, rho = _pixel_inputs(observations, lights, normals, albedo)
+    if obs.shape[0] < 4:
+        raise ValueError(f"the shading fit needs at least 4 photographs under different lights, got {obs.shape[0]}; "
                          "add lights (8 around the swatch is typical)")
-    n = np.asarray(normals, np.float64)
-    if n.shape != (P, 3):
-        raise ValueError(f"normals must have shape (P, 3) = ({P}, 3), got {n.shape}")
-    rho = np.asarray(albedo, np.float64)
-    if rho.ndim == 1:
-        rho = rho[:, None]
-    if rho.shape == (P, 1) and C > 1:
-        rho = np.repeat(rho, C, axis=1)
-    if rho.shape != (P, C):
-        raise ValueError(f"albedo must have shape (P, C) = ({P}, {C}) or (P,), got {np.asarray(albedo).shape}")
     L = _unit(L)
     fit, _, _ = _joint_fit(obs, L, n, rho, rounds=3 if joint else 0, saturation=saturation, min_shading=min_shading,
                            significance=significance, anisotropy_floor=anisotropy_floor)
@@ -1197,6 +1178,17 @@ def refine_normals(
     ValueError
         Shapes that disagree (the message names them).
     """
+    obs, L, n, rho = _pixel_inputs(observations, lights, normals, albedo)
+    K, P, _ = obs.shape
+    Lp = np.broadcast_to(_unit(L)[:, None, :] if L.ndim == 2 else _unit(L), (K, P, 3))
+    return _refine_pixels(obs, Lp, n, rho, fit, saturation=saturation, min_shading=min_shading,
+                          iterations=iterations, search=search)
+
+def _pixel_inputs(observations, lights, normals, albedo):
+    """Per-pixel inputs as float arrays: obs (K, P, C), lights (K, 3) or (K, P, 3), normals (P, 3), albedo (P, C).
+
+    Raises a ValueError that names the disagreeing shape and how to fix it.
+    """
     obs = np.asarray(observations, np.float64)
     if obs.ndim == 2:
         obs = obs[..., None]
@@ -1205,18 +1197,18 @@ def refine_normals(
     K, P, C = obs.shape
     L = np.asarray(lights, np.float64)
     if L.shape not in ((K, 3), (K, P, 3)):
-        raise ValueError(f"lights must have shape (K, 3) = ({K}, 3) or (K, P, 3), got {L.shape}")
+        raise ValueError(f"lights must have shape (K, 3) = ({K}, 3) or (K, P, 3), got {L.shape}; "
+                         "give one direction per photograph")
     n = np.asarray(normals, np.float64)
     if n.shape != (P, 3):
         raise ValueError(f"normals must have shape (P, 3) = ({P}, 3), got {n.shape}")
-    rho = np.asarray(albedo, np.float64).reshape(P, -1)
-    if rho.shape[1] == 1 and C > 1:
+    given = np.asarray(albedo, np.float64)
+    rho = given.reshape(P, -1) if given.size in (P, P * C) else given
+    if rho.shape == (P, 1) and C > 1:
         rho = np.repeat(rho, C, axis=1)
     if rho.shape != (P, C):
-        raise ValueError(f"albedo must have shape (P, C) = ({P}, {C}) or (P,), got {np.asarray(albedo).shape}")
-    Lp = np.broadcast_to(_unit(L)[:, None, :] if L.ndim == 2 else _unit(L), (K, P, 3))
-    return _refine_pixels(obs, Lp, n, rho, fit, saturation=saturation, min_shading=min_shading,
-                          iterations=iterations, search=search)
+        raise ValueError(f"albedo must have shape (P, C) = ({P}, {C}) or (P,), got {given.shape}")
+    return obs, L, n, rho
 
 
 def _capture_pixels(spec, maps_dir, *, srgb: bool, max_pixels: int | None):

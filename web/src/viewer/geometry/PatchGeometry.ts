@@ -287,12 +287,12 @@ export class PatchGeometry extends BufferGeometry {
 			for ( let j = 0; j < nv; j ++ ) {
 
 				const k0 = o + j * nu, V = oV + j / sv;
-				let s = rowArc( measured, V, measured.uvOriginU, oU );
+				let s = arcLength( measured, true, V, measured.uvOriginU, oU );
 				ua[ 2 * k0 ] = s;
 
 				for ( let i = 0; i < nu - 1; i ++ ) {
 
-					s += rowArc( measured, V, oU + i / su, oU + ( i + 1 ) / su );
+					s += arcLength( measured, true, V, oU + i / su, oU + ( i + 1 ) / su );
 					ua[ 2 * ( k0 + i + 1 ) ] = s;
 
 				}
@@ -306,12 +306,12 @@ export class PatchGeometry extends BufferGeometry {
 			for ( let i = 0; i < nu; i ++ ) {
 
 				const U = oU + i / su;
-				let s = columnArc( measured, U, 0, oV );
+				let s = arcLength( measured, false, U, 0, oV );
 				ua[ 2 * ( o + i ) + 1 ] = s;
 
 				for ( let j = 0; j < nv - 1; j ++ ) {
 
-					s += columnArc( measured, U, oV + j / sv, oV + ( j + 1 ) / sv );
+					s += arcLength( measured, false, U, oV + j / sv, oV + ( j + 1 ) / sv );
 					ua[ 2 * ( o + ( j + 1 ) * nu + i ) + 1 ] = s;
 
 				}
@@ -466,11 +466,14 @@ export class PatchGeometry extends BufferGeometry {
 
 }
 
-/** Signed length of the row at V from U = a to U = b (split at patch boundaries), mm. */
-function rowArc( surface: PatchSurface, V: number, a: number, b: number ): number {
+/**
+ * Signed arc length, mm, along a row (`alongU`: U from a to b at V = `fixed`) or a column (V from a to b
+ * at U = `fixed`), integrated patch by patch (split at patch boundaries, where the surface is only C¹).
+ */
+function arcLength( surface: PatchSurface, alongU: boolean, fixed: number, a: number, b: number ): number {
 
 	if ( a === b ) return 0;
-	if ( b < a ) return - rowArc( surface, V, b, a );
+	if ( b < a ) return - arcLength( surface, alongU, fixed, b, a );
 	let s = 0;
 
 	for ( let lo = a; lo < b; ) {
@@ -479,34 +482,10 @@ function rowArc( surface: PatchSurface, V: number, a: number, b: number ): numbe
 
 		for ( let g = 0; g < GAUSS_X.length; g ++ ) {
 
-			surface.derivatives( lo + ( hi - lo ) * GAUSS_X[ g ], V, null, _du, _dv );
-			s += ( hi - lo ) * GAUSS_W[ g ] * _du.length();
-
-		}
-
-		lo = hi;
-
-	}
-
-	return s;
-
-}
-
-/** Signed length of the column at U from V = a to V = b, mm. */
-function columnArc( surface: PatchSurface, U: number, a: number, b: number ): number {
-
-	if ( a === b ) return 0;
-	if ( b < a ) return - columnArc( surface, U, b, a );
-	let s = 0;
-
-	for ( let lo = a; lo < b; ) {
-
-		const hi = Math.min( b, Math.floor( lo ) + 1 );
-
-		for ( let g = 0; g < GAUSS_X.length; g ++ ) {
-
-			surface.derivatives( U, lo + ( hi - lo ) * GAUSS_X[ g ], null, _du, _dv );
-			s += ( hi - lo ) * GAUSS_W[ g ] * _dv.length();
+			const t = lo + ( hi - lo ) * GAUSS_X[ g ];
+			if ( alongU ) surface.derivatives( t, fixed, null, _du, _dv );
+			else surface.derivatives( fixed, t, null, _du, _dv );
+			s += ( hi - lo ) * GAUSS_W[ g ] * ( alongU ? _du : _dv ).length();
 
 		}
 
