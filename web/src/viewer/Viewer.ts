@@ -1,5 +1,5 @@
 import {
-	Color, DataTexture, EventDispatcher, Group, Mesh, NoColorSpace, PerspectiveCamera, Quaternion, Scene,
+	Color, DataTexture, DoubleSide, EventDispatcher, FrontSide, Group, Mesh, NoColorSpace, PerspectiveCamera, Quaternion, Scene,
 	SRGBColorSpace, Texture, Vector2, Vector3, WebGLRenderer,
 } from 'three';
 
@@ -435,6 +435,10 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		normals.setRepeat( x, y );
 		cloth.map = albedo;
 		cloth.normalMap = normal;
+		// An opaque albedo trims nothing: the shaders then never discard, keeping the early depth test.
+		const trim = albedo.userData.opaque !== true;
+		classic.setAlphaTrim( trim );
+		cloth.alphaTest = trim ? 0.5 : 0;
 		// Each map is read at the LOD bias its mip levels were built for (`shading/mapLodBias.ts`).
 		classic.setLodBias( lodBiasOf( albedo ), lodBiasOf( normal ) );
 		normals.setLodBias( lodBiasOf( normal ) );
@@ -626,6 +630,20 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 	/** Light marker and depth range for the current model's size. */
 	private fitModel(): void {
 
+		// A closed model's inside is never seen: its back faces are culled (the materials flip normals on
+		// back faces for the open ones, seen from either side).
+		const side = this.current.model.closed ? FrontSide : DoubleSide;
+		for ( const material of Object.values( this.materials ) ) {
+
+			if ( material.side !== side ) {
+
+				material.side = side;
+				material.needsUpdate = true;
+
+			}
+
+		}
+
 		this.fitMarker( this.pose ? this.pose.camera.distance : Infinity );
 		this.lightsDirty = true;
 		this.camera.far = 50 * this.current.model.radiusMm;
@@ -724,6 +742,7 @@ function placeholderTexture( texel: [ number, number, number, number ], colorSpa
 
 	const texture = new DataTexture( new Uint8Array( texel ), 1, 1 );
 	texture.colorSpace = colorSpace;
+	texture.userData.opaque = texel[ 3 ] === 255 || colorSpace !== SRGBColorSpace;
 	texture.needsUpdate = true;
 	return texture;
 

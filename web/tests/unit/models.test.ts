@@ -387,6 +387,18 @@ describe( 'models', () => {
 
 	} );
 
+	it( 'a model the viewer draws front faces only of is watertight as tessellated', () => {
+
+		for ( const name of MODEL_NAMES ) {
+
+			const model = createCatalogueModel( name );
+			if ( model.closed ) expect( openEdges( model.geometry ), name ).toBe( 0 );
+			else expect( openEdges( model.geometry ), name ).toBeGreaterThan( 0 );
+
+		}
+
+	} );
+
 	it( 'multi-grid tessellation: watertight (no open edge), before and after a wave across every grid', () => {
 
 		const model = mannequin();

@@ -99,7 +99,10 @@ export async function fetchMaps( albedoUrl: string, normalUrl: string, tiles: bo
  * A repeating, mipmapped texture of a map: sRGB for albedo, linear data for normals; trilinear, and
  * anisotropic as the viewer sets it. A mip chain is uploaded level by level as it is (no GPU mipmaps).
  * `userData.lodBias` is the LOD bias the materials sample it with: MIP_LOD_BIAS for the chain's
- * Gaussian levels (see `normalMips.ts`), 0 for the GPU's own box mipmaps.
+ * Gaussian levels (see `normalMips.ts`), 0 for the GPU's own box mipmaps. `userData.opaque` says that
+ * an albedo has no transparent texel (then the materials skip their trim test: a shader that can
+ * discard loses the early depth test, and a software renderer then shades every hidden fragment);
+ * it is only known, and true, for a mip chain read to its last texel.
  */
 export function mapTexture( image: MapImage, kind: MapKind, anisotropy = 1 ): Texture {
 
@@ -109,6 +112,7 @@ export function mapTexture( image: MapImage, kind: MapKind, anisotropy = 1 ): Te
 		const texture = new DataTexture( first.data, first.width, first.height );
 		texture.mipmaps = image.levels.map( ( level ) => ( { data: level.data, width: level.width, height: level.height } ) ) as unknown as typeof texture.mipmaps;
 		texture.userData.lodBias = MIP_LOD_BIAS;
+		texture.userData.opaque = kind !== 'albedo' || allOpaque( first.data );
 		return settings( texture, kind, anisotropy, false );
 
 	}
@@ -116,9 +120,18 @@ export function mapTexture( image: MapImage, kind: MapKind, anisotropy = 1 ): Te
 	const bitmap = image;
 	const texture = settings( new Texture( bitmap ), kind, anisotropy, true );
 	texture.userData.lodBias = 0;
+	texture.userData.opaque = kind !== 'albedo' ? true : undefined;
 	// The bitmap is the texture's only copy once uploaded; free it with the texture.
 	texture.addEventListener( 'dispose', () => bitmap.close() );
 	return texture;
+
+}
+
+/** Whether every texel of RGBA8 data has full alpha. */
+export function allOpaque( rgba: ArrayLike<number> ): boolean {
+
+	for ( let i = 3; i < rgba.length; i += 4 ) if ( rgba[ i ] !== 255 ) return false;
+	return true;
 
 }
 

@@ -18,7 +18,15 @@ export interface CatalogueModel {
 	readonly geometry: PatchGeometry;
 	/** Radius of the bounding sphere about the origin, mm: the default camera frames it. */
 	readonly radiusMm: number;
+	/**
+	 * The surface is closed (watertight: web/tests/unit/models.test.ts checks it), so no view sees its
+	 * inside and back faces can be culled — half the triangles a software rasteriser sets up and shades.
+	 */
+	readonly closed: boolean;
 }
+
+/** Which models are closed: the dress form is capped at the base, neck and arms; the others are open sheets or tubes. */
+const CLOSED: Record<ModelName, boolean> = { swatch: false, drape: false, sleeve: false, mannequin: true };
 
 /**
  * Quads per patch along u and v: enough for smooth silhouettes and flex, ~30–60k triangles (swatch 4
@@ -57,6 +65,6 @@ export function createCatalogueModel( name: ModelName ): CatalogueModel {
 	const box = geometry.boundingBox ?? new Box3();
 	const corner = new Vector3( Math.max( Math.abs( box.min.x ), Math.abs( box.max.x ) ),
 		Math.max( Math.abs( box.min.y ), Math.abs( box.max.y ) ), Math.max( Math.abs( box.min.z ), Math.abs( box.max.z ) ) );
-	return { name, patches, geometry, radiusMm: corner.length() };
+	return { name, patches, geometry, radiusMm: corner.length(), closed: CLOSED[ name ] };
 
 }

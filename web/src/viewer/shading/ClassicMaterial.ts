@@ -39,7 +39,9 @@ const fragmentShader = /* glsl */`
 	void main() {
 
 		vec4 albedo = texture2D( albedoMap, vUv, albedoLodBias );
-		if ( albedo.a < 0.5 ) discard; // the transparency map trims the surface
+		#ifdef ALPHA_TRIM
+			if ( albedo.a < 0.5 ) discard; // the transparency map trims the surface
+		#endif
 
 		vec4 normalTexel = texture2D( normalMap, vUv, normalLodBias );
 		vec3 tangentNormal = normalTexel.xyz * 2.0 - 1.0;
@@ -101,6 +103,7 @@ export class ClassicMaterial extends ShaderMaterial {
 			vertexShader: TANGENT_FRAME_VERTEX_SHADER,
 			fragmentShader,
 			side: DoubleSide,
+			defines: { ALPHA_TRIM: '' },
 			uniforms: {
 				albedoMap: { value: options.albedoMap ?? null },
 				normalMap: { value: options.normalMap ?? null },
@@ -132,6 +135,24 @@ export class ClassicMaterial extends ShaderMaterial {
 		if ( ! params.glossNormalised ) mix.set( 0, 1 );
 		else if ( glossMean !== null && glossMean > 1 / 255 ) mix.set( 0, 1 / glossMean );
 		else mix.set( 1, 0 );
+		return this;
+
+	}
+
+	/**
+	 * Whether the albedo's alpha trims the surface. Off for an opaque albedo: a shader that may discard
+	 * loses the early depth test, so every hidden fragment would be shaded too.
+	 */
+	setAlphaTrim( trim: boolean ): this {
+
+		if ( ( this.defines.ALPHA_TRIM !== undefined ) !== trim ) {
+
+			if ( trim ) this.defines.ALPHA_TRIM = '';
+			else delete this.defines.ALPHA_TRIM;
+			this.needsUpdate = true;
+
+		}
+
 		return this;
 
 	}
