@@ -1087,7 +1087,7 @@ def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="2 repetitions, 4 s frame window, 2 s heap windows")
-    parser.add_argument("--size", type=int, default=1024, help="swatch size of `selvedge demo` (default 1024)")
+    parser.add_argument("--size", type=int, default=256, help="swatch size of `selvedge demo` (default 256: the frames draw the repeat tile, the same at any capture size)")
     parser.add_argument("--reps", type=int, help="first-frame repetitions per page (default 5, quick 2)")
     parser.add_argument("--window", type=float, help="frame-time window, s (default 10, quick 4)")
     parser.add_argument("--warmup", type=float, help="animation before the first heap window, s (default 3, quick 2)")
