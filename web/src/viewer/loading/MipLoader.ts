@@ -1,5 +1,5 @@
 import type { MipLevel } from './normalMips.js';
-import type { MipReply, MipRequest } from './mipWorker.js';
+import type { MapSource, MipReply, MipRequest } from './mipWorker.js';
 
 /** A map's texels with their mip levels built on the CPU (`normalMips.ts`), level 0 first. */
 export class MipChain {
@@ -39,9 +39,9 @@ interface Waiting {
 }
 
 /**
- * The page's one map worker (`mipWorker.ts`): `load` fetches a pair of maps there (albedo and normal)
- * and resolves with their mip chains (`tiles`: the maps are repeat tiles, their levels filtered round
- * their edges). Rejects with `{ error, which, unsupported }` — unsupported when the browser cannot read
+ * The page's one map worker (`mipWorker.ts`): `load` hands it a pair of maps (albedo and normal: the
+ * files' bytes, or URLs it fetches) and resolves with their mip chains (`tiles`: the maps are repeat
+ * tiles, their levels filtered round their edges). Rejects with `{ error, which, unsupported }` — unsupported when the browser cannot read
  * texels in a worker (no WebGL 2 on an OffscreenCanvas), so the caller falls back to the GPU's own mipmaps.
  */
 export class MipLoader {
@@ -92,7 +92,7 @@ export class MipLoader {
 
 	}
 
-	load( albedoUrl: string, normalUrl: string, tiles: boolean, signal?: AbortSignal ): Promise<[ MipChain, MipChain ]> {
+	load( albedo: MapSource, normal: MapSource, tiles: boolean, signal?: AbortSignal ): Promise<[ MipChain, MipChain ]> {
 
 		const id = this.next ++;
 		return new Promise( ( resolve, reject ) => {
@@ -112,7 +112,8 @@ export class MipLoader {
 
 			}, { once: true } );
 			this.waiting.set( id, { resolve, reject } );
-			this.worker.postMessage( { id, albedoUrl, normalUrl, tiles } satisfies MipRequest );
+			// A Blob is passed by reference (its bytes are not copied).
+			this.worker.postMessage( { id, albedo, normal, tiles } satisfies MipRequest );
 
 		} );
 

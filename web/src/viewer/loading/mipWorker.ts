@@ -1,18 +1,23 @@
-// The map worker: fetches a pair of maps (albedo and normal), decodes each exactly as stored (no
-// premultiplied alpha: the normal map's alpha is gloss, and a 2D canvas would zero the normals where
-// it is 0; no colour conversion), reads its texels back through a WebGL 2 texture of its own
-// OffscreenCanvas, and builds the mip levels (`normalMips.ts`; the normal map's weighted by the
-// albedo's luminance) — all off the main thread. Answers `MipReply`; transfers the levels' buffers.
+// The map worker: takes a pair of maps (albedo and normal; their bytes, or URLs it fetches), decodes
+// each exactly as stored (no premultiplied alpha: the normal map's alpha is gloss, and a 2D canvas would
+// zero the normals where it is 0; no colour conversion) — a PNG by `pngDecode.ts`, anything else
+// through a WebGL 2 texture of its own OffscreenCanvas read back — and builds the mip levels
+// (`normalMips.ts`; the normal map's weighted by the albedo's luminance), all off the main thread.
+// Answers `MipReply`; transfers the levels' buffers.
 
 import { albedoMips, normalMips, type MipLevel } from './normalMips.js';
+import { decodePng } from './pngDecode.js';
+
+/** A map as the worker gets it: the file's bytes (fetched by the page), or its URL. */
+export type MapSource = Blob | string;
 
 export interface MipRequest {
 	id: number;
 	/** Set: cancel request `id`. */
 	cancel?: boolean;
 	/** The pair of maps drawn together (the albedo weighs the normal map's levels: `normalMips.ts`). */
-	albedoUrl?: string;
-	normalUrl?: string;
+	albedo?: MapSource;
+	normal?: MapSource;
 	/** The maps are repeat tiles: their levels are filtered round their edges (else clamped at them). */
 	tiles?: boolean;
 }
@@ -60,25 +65,39 @@ function readTexels( bitmap: ImageBitmap ): Uint8Array | null {
 
 }
 
-/** A map's texels, or what went wrong. */
-async function texelsOf( url: string, signal: AbortSignal ): Promise<{ texels: Uint8Array; width: number; height: number } | { error: string; unsupported?: boolean }> {
+/** A map's texels, row 0 its bottom row, or what went wrong. */
+async function texelsOf( source: MapSource, signal: AbortSignal ): Promise<{ texels: Uint8Array; width: number; height: number } | { error: string; unsupported?: boolean }> {
 
-	let response: Response;
-	try {
+	let blob: Blob;
+	if ( typeof source === 'string' ) {
 
-		response = await fetch( url, { signal } );
+		let response: Response;
+		try {
 
-	} catch {
+			response = await fetch( source, { signal } );
 
-		return { error: 'network error' };
+		} catch {
+
+			return { error: 'network error' };
+
+		}
+
+		if ( ! response.ok ) return { error: `HTTP ${ response.status }` };
+		blob = await response.blob();
+
+	} else {
+
+		blob = source;
 
 	}
 
-	if ( ! response.ok ) return { error: `HTTP ${ response.status }` };
+	const png = await decodePng( new Uint8Array( await blob.arrayBuffer() ), { flipY: true } );
+	if ( png ) return { texels: png.data, width: png.width, height: png.height };
+
 	let bitmap: ImageBitmap;
 	try {
 
-		bitmap = await createImageBitmap( await response.blob(), { imageOrientation: 'flipY', premultiplyAlpha: 'none', colorSpaceConversion: 'none' } );
+		bitmap = await createImageBitmap( blob, { imageOrientation: 'flipY', premultiplyAlpha: 'none', colorSpaceConversion: 'none' } );
 
 	} catch {
 
@@ -102,8 +121,8 @@ async function texelsOf( url: string, signal: AbortSignal ): Promise<{ texels: U
 
 async function build( request: MipRequest, signal: AbortSignal ): Promise<MipReply> {
 
-	const { id, albedoUrl = '', normalUrl = '', tiles = true } = request;
-	const [ albedo, normal ] = await Promise.all( [ texelsOf( albedoUrl, signal ), texelsOf( normalUrl, signal ) ] );
+	const { id, tiles = true } = request;
+	const [ albedo, normal ] = await Promise.all( [ texelsOf( request.albedo ?? '', signal ), texelsOf( request.normal ?? '', signal ) ] );
 	if ( 'error' in albedo ) return { id, which: 'albedo', ...albedo };
 	if ( 'error' in normal ) return { id, which: 'normal', ...normal };
 	const weights = albedo.width === normal.width && albedo.height === normal.height ? albedo.texels : undefined;
