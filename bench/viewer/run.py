@@ -1099,6 +1099,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--tier-timeout", type=float, help="at most this long, s (default 25, quick 15)")
     parser.add_argument("--pages", default="baseline,classic,cloth", help="pages to measure (default all three)")
     parser.add_argument("--baseline-only", action="store_true", help="only the plain three.js page")
+    parser.add_argument("--startup-only", action="store_true",
+                        help="only the first-frame measurement (no frame-time or allocation windows)")
     parser.add_argument("--sample", help="sample id (default: the first by name with a repeat tile)")
     parser.add_argument("--web-dist", type=Path, help="built front end to serve (default the package's)")
     parser.add_argument("--build", action="store_true", help="run `npm run build` in web/ first")
@@ -1207,10 +1209,10 @@ def main(argv: list[str] | None = None) -> int:
             results["startup"]["reps"] = args.reps
             log(f"frame time and allocation: {args.warmup:g} s warm-up, {args.heap_seconds:g} s heap, "
                 f"{args.window:g} s frames, {args.heap_seconds:g} s heap per page")
-            results["steady"] = {name: measure_steady(playwright, base, name, sample["id"], args, resolver)
-                                 for name in pages}
+            results["steady"] = {} if args.startup_only else {
+                name: measure_steady(playwright, base, name, sample["id"], args, resolver) for name in pages}
             canvas = results.get("viewer_canvas")
-            if "baseline" in pages and canvas and (canvas["cssWidth"], canvas["cssHeight"]) != (
+            if not args.startup_only and "baseline" in pages and canvas and (canvas["cssWidth"], canvas["cssHeight"]) != (
                     VIEWPORT["width"], VIEWPORT["height"]):
                 results["steady"]["baseline-fit"] = measure_steady(
                     playwright, base, "baseline-fit", sample["id"], args, resolver, alloc=False,

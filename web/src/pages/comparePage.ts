@@ -7,10 +7,11 @@ import '../styles/compare.css';
 
 import { ApiError, getSample } from '../api/client.js';
 import { COMPARE_PARAMS, compareIds, factsLine, MAX_COMPARE } from '../compare/compareList.js';
-import { fetchMapLevel, loadSampleMaps, planMaps, type MapImage, type MapPlan, type SampleRecord } from '../viewer/loading/progressive.js';
+import { fetchMapLevel, loadSampleMaps, planMaps, type MapFile, type MapPlan, type SampleRecord } from '../viewer/loading/progressive.js';
 import { GESTURES } from '../viewer/controls/gestures.js';
 import { MapLoadError } from '../viewer/loading/textures.js';
 import { MODEL_NAMES } from '../viewer/models/catalogueModels.js';
+import type { ShadingFit } from '../viewer/shading/fittedMaterial.js';
 import {
 	LIGHT_KINDS, parseViewState, serializeViewState, SHADINGS, SPIN_TARGETS, VIEW_STATE_RANGES, type ViewState,
 } from '../viewer/state/ViewState.js';
@@ -236,12 +237,13 @@ export function mountComparePage( app: HTMLElement ): void {
 	};
 
 	/** A new viewer on the shared pose; the first one owns the spin. */
-	const addViewer = ( panel: Panel ): Viewer => {
+	const addViewer = ( panel: Panel, material: ShadingFit | null ): Viewer => {
 
 		const first = viewers[ 0 ];
+		// The sample's fitted shading goes in at once: the shaders are compiled for it as the viewer starts.
 		const viewer = first
-			? new Viewer( panel.view, { state: { ...first.getState(), spin: 'none' }, pose: first.pose, backLighting: back.on } )
-			: new Viewer( panel.view, { state: initial, backLighting: back.on } );
+			? new Viewer( panel.view, { state: { ...first.getState(), spin: 'none' }, pose: first.pose, backLighting: back.on, material } )
+			: new Viewer( panel.view, { state: initial, backLighting: back.on, material } );
 		viewers.push( viewer );
 		panel.viewer = viewer;
 		viewer.addEventListener( 'change', () => {
@@ -332,7 +334,7 @@ export function mountComparePage( app: HTMLElement ): void {
 
 	};
 
-	const load = async ( panel: Panel, viewer: Viewer, plan: MapPlan, first: Promise<[ MapImage, MapImage ]> ): Promise<void> => {
+	const load = async ( panel: Panel, viewer: Viewer, plan: MapPlan, first: Promise<[ MapFile, MapFile ]> ): Promise<void> => {
 
 		try {
 
@@ -364,17 +366,15 @@ export function mountComparePage( app: HTMLElement ): void {
 			let viewer: Viewer;
 			try {
 
-				viewer = addViewer( panel );
+				viewer = addViewer( panel, ready.material );
 
 			} catch ( error ) {
 
-				void ready.first.then( ( maps ) => maps.forEach( ( bitmap ) => bitmap.close() ), () => undefined );
 				fail( panel, error instanceof ViewerUnavailableError ? error.message : `The 3D view could not start: ${ ( error as Error ).message }` );
 				continue;
 
 			}
 
-			viewer.setMaterial( ready.material );
 			void load( panel, viewer, ready.plan, ready.first );
 
 		}

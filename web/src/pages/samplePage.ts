@@ -50,6 +50,8 @@ declare global {
 			backLighting: () => boolean;
 			/** What the shadings draw with (the sample's fitted material, or the fixed defaults). */
 			shading: Viewer[ 'shadingParams' ];
+			/** The maps drawn now: their size, mip levels and how those were made (first frame, or full resolution). */
+			maps: Viewer[ 'mapsInfo' ];
 		};
 	}
 }
@@ -60,7 +62,17 @@ function setPhase( phase: ViewerPhase ): void {
 
 }
 
-export async function mountSamplePage( app: HTMLElement, id: string ): Promise<void> {
+export interface SamplePageOptions {
+	/**
+	 * GET /api/samples/{id}, when the caller sent it already (`main.ts` does, before this page's code has
+	 * loaded, so the record is on its way while the scripts are).
+	 */
+	response?: Promise<Response>;
+	/** The view's canvas, its WebGL context made already (`createViewerCanvas`). */
+	canvas?: HTMLCanvasElement;
+}
+
+export async function mountSamplePage( app: HTMLElement, id: string, options: SamplePageOptions = {} ): Promise<void> {
 
 	setPhase( 'loading' );
 	app.innerHTML = `
@@ -88,7 +100,6 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 	const message = app.querySelector<HTMLElement>( '.viewer-message' )!;
 	const backBadge = app.querySelector<HTMLElement>( '.backlight-badge' )!;
 	const heading = app.querySelector<HTMLHeadingElement>( 'h1' )!;
-	const facts = app.querySelector<HTMLDListElement>( '.sample-facts' )!;
 	const notice = app.querySelector<HTMLElement>( '.view-notice' )!;
 	const form = app.querySelector<HTMLFormElement>( '.view-settings' )!;
 	bindFullView( app.querySelector<HTMLButtonElement>( '.viewer-expand' )! );
@@ -96,6 +107,9 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 	mountUploadButton( tools );
 	mountTokenControl( tools );
 
+	// The rest of the page (facts, downloads, the panel's sections and what they fetch) is shown once the
+	// view's first frame is drawn, or once the view has failed: see `showDetails` below.
+	let showDetails = (): void => undefined;
 	const fail = ( text: string ): void => {
 
 		message.textContent = text;
@@ -103,6 +117,7 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 		spinner.hidden = true;
 		section.classList.add( 'has-error' );
 		setPhase( 'error' );
+		showDetails();
 
 	};
 
@@ -119,14 +134,10 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 
 	}
 
-	// The vocabulary (field labels: country names, care symbols, the edit form) loads beside the sample;
-	// the viewer never waits for it, and without it values read as stored.
-	const vocabulary = vocabularyCache.load().catch( (): Vocabulary | null => null );
-
 	let sample: SampleRecord;
 	try {
 
-		const response = await fetch( `/api/samples/${ encodeURIComponent( id ) }` );
+		const response = await ( options.response ?? fetch( `/api/samples/${ encodeURIComponent( id ) }` ) );
 		const body = await response.json().catch( () => null );
 		if ( ! response.ok ) {
 
@@ -149,58 +160,38 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 
 	document.title = `${ sample.name } · Selvedge`;
 	heading.textContent = sample.name;
-	facts.replaceChildren( ...sampleFacts( sample ) );
-	// The sample's own reads (downloads, similar); cancelled before the sample is deleted, so that none
-	// is answered "not found".
-	const reads = new AbortController();
-	const downloads = new DownloadsPanel( {
-		signal: reads.signal,
-		element: app.querySelector<HTMLElement>( '.sample-downloads' )!,
-		licence: app.querySelector<HTMLElement>( '.sample-downloads-licence' )!,
-	} );
-	void downloads.show( sample as FullSample );
-	// The sections go in now (before the viewer takes the main thread), labelled by the vocabulary when it
-	// is at hand, else relabelled when it arrives.
-	const at = vocabularyCache.peek();
+
+	// The first maps download (and decode) while the viewer starts: its WebGL context and model take a while.
+	const plan = planMaps( sample );
+	const firstMaps = plan ? fetchMapLevel( plan, 0 ) : null;
+
 	// Choosing a photograph in the photo check moves the viewer's light to that photograph's (once there is a viewer).
 	let photoLight: ( light: CaptureLight ) => void = () => undefined;
-	const extras = mountExtras( app, sample as FullSample, new FieldLabels( at ), ( updated ) => {
+	showDetails = (): void => {
 
-		document.title = `${ updated.name } · Selvedge`;
-		heading.textContent = updated.name;
-		facts.replaceChildren( ...sampleFacts( updated ) );
-		void downloads.show( updated );
+		showDetails = () => undefined;
+		mountDetails( app, sample as FullSample, ( light ) => photoLight( light ) );
 
-	}, reads, ( light ) => photoLight( light ) );
-	// Tests (and anything else waiting for the labelled sections) read this.
-	const labelled = (): void => { document.body.dataset.sampleLabels = 'ready'; };
-	if ( at ) labelled();
-	else void vocabulary.then( ( known ) => { if ( known ) extras.setLabels( new FieldLabels( known ) ); labelled(); } );
+	};
 
-	const plan = planMaps( sample );
-	if ( ! plan ) {
+	if ( ! plan || ! firstMaps ) {
 
 		fail( 'This sample has no maps to show in 3D.' );
 		return;
 
 	}
 
-	// The first maps download and decode while the viewer starts (its WebGL context and model take a while).
-	const firstMaps = fetchMapLevel( plan, 0 );
 	let viewer: Viewer;
 	try {
 
-		viewer = new Viewer( section, { state, backLighting: back.on } );
+		viewer = new Viewer( section, { state, backLighting: back.on, material: sample.material ?? null, canvas: options.canvas } );
 
 	} catch ( error ) {
 
-		void firstMaps.then( ( bitmaps ) => bitmaps.forEach( ( bitmap ) => bitmap.close() ), () => undefined );
 		fail( error instanceof ViewerUnavailableError ? error.message : `The 3D view could not start: ${ ( error as Error ).message }` );
 		return;
 
 	}
-
-	viewer.setMaterial( sample.material ?? null );
 
 	photoLight = ( light ) => {
 
@@ -219,6 +210,7 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 		lightOnScreen: () => viewer.lightOnScreen(),
 		backLighting: () => viewer.backLighting,
 		shading: () => viewer.shadingParams(),
+		maps: () => viewer.mapsInfo(),
 	};
 
 	const writeUrl = (): void => {
@@ -278,10 +270,17 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 		await loadSampleMaps( viewer, plan, ( phase ) => {
 
 			if ( phase === 'ready' ) performance.mark( 'selvedge:full-resolution' );
+			else {
+
+				spinner.hidden = true;
+				// In a task of its own: the first frame reaches the screen before the details are built.
+				setTimeout( showDetails, 0 );
+
+			}
+
 			setPhase( phase );
 
 		}, { first: firstMaps } );
-		spinner.hidden = true;
 
 	} catch ( error ) {
 
@@ -289,6 +288,45 @@ export async function mountSamplePage( app: HTMLElement, id: string ): Promise<v
 			: `The maps could not be shown: ${ ( error as Error ).message }` );
 
 	}
+
+}
+
+/**
+ * Everything on the page beside the view and its settings: the key facts, the downloads, and the panel's
+ * sections (`mountExtras`), labelled by the vocabulary when it is at hand, else relabelled when it
+ * arrives. Built after the view's first frame: their reads (the vocabulary, the downloads, previews,
+ * photographs, similar samples) and their work (the photo check's re-render, the previews' decoding)
+ * would otherwise compete with it for the server, the main thread and the GPU.
+ */
+function mountDetails( app: HTMLElement, sample: FullSample, onPhotoChosen: ( light: CaptureLight ) => void ): void {
+
+	const heading = app.querySelector<HTMLHeadingElement>( 'h1' )!;
+	const facts = app.querySelector<HTMLDListElement>( '.sample-facts' )!;
+	facts.replaceChildren( ...sampleFacts( sample ) );
+	// The vocabulary (field labels: country names, care symbols, the edit form); without it values read as stored.
+	const vocabulary = vocabularyCache.load().catch( (): Vocabulary | null => null );
+	// The sample's own reads (downloads, similar); cancelled before the sample is deleted, so that none
+	// is answered "not found".
+	const reads = new AbortController();
+	const downloads = new DownloadsPanel( {
+		signal: reads.signal,
+		element: app.querySelector<HTMLElement>( '.sample-downloads' )!,
+		licence: app.querySelector<HTMLElement>( '.sample-downloads-licence' )!,
+	} );
+	void downloads.show( sample );
+	const at = vocabularyCache.peek();
+	const extras = mountExtras( app, sample, new FieldLabels( at ), ( updated ) => {
+
+		document.title = `${ updated.name } · Selvedge`;
+		heading.textContent = updated.name;
+		facts.replaceChildren( ...sampleFacts( updated ) );
+		void downloads.show( updated );
+
+	}, reads, onPhotoChosen );
+	// Tests (and anything else waiting for the labelled sections) read this.
+	const labelled = (): void => { document.body.dataset.sampleLabels = 'ready'; };
+	if ( at ) labelled();
+	else void vocabulary.then( ( known ) => { if ( known ) extras.setLabels( new FieldLabels( known ) ); labelled(); } );
 
 }
 

@@ -1,5 +1,5 @@
 import {
-	Color, DataTexture, DoubleSide, EventDispatcher, FrontSide, Group, Mesh, NoColorSpace, PerspectiveCamera, Quaternion, Scene,
+	BufferAttribute, BufferGeometry, Color, DataTexture, DoubleSide, EventDispatcher, FrontSide, Group, Mesh, NoColorSpace, PerspectiveCamera, Quaternion, Scene,
 	SRGBColorSpace, Texture, Vector2, Vector3, WebGLRenderer,
 } from 'three';
 
@@ -9,13 +9,14 @@ import { clampLightSlant } from './controls/lightArcball.js';
 import { FrameStats } from './FrameStats.js';
 import { framingDistance, mmPerCssPixel, oneToOneDistance, zoomLimits } from './framing.js';
 import { LightRig } from './lights/LightRig.js';
-import { createCatalogueModel, type CatalogueModel, type ModelName } from './models/catalogueModels.js';
+import { createCatalogueModel, isClosedModel, type CatalogueModel, type ModelName } from './models/catalogueModels.js';
 import { Flex } from './models/Flex.js';
 import { ClassicMaterial } from './shading/ClassicMaterial.js';
 import { ClothMaterial } from './shading/ClothMaterial.js';
 import { textureMeanAlpha, resolveShading, type ShadingFit, type ShadingParams } from './shading/fittedMaterial.js';
 import { lodBiasOf } from './shading/mapLodBias.js';
 import { NormalsMaterial } from './shading/NormalsMaterial.js';
+import { viewerContextAttributes } from './viewerCanvas.js';
 import { maxSlantFor } from './state/backLighting.js';
 import { defaultViewState, type CameraPose, type ViewState } from './state/ViewState.js';
 
@@ -41,7 +42,18 @@ export interface ViewerOptions {
 	anisotropy?: number;
 	/** The light may go behind the fabric (slant above 89°). Default false. */
 	backLighting?: boolean;
+	/**
+	 * The sample's fitted shading (as `setMaterial`), known before the shaders are compiled: it decides
+	 * the cloth shader's variant. Default none (the fixed defaults).
+	 */
+	material?: ShadingFit | null;
+	/**
+	 * The canvas to draw on; its WebGL 2 context may exist already (made by `createViewerCanvas`, with
+	 * the same `antialias`). Default a new canvas.
+	 */
+	canvas?: HTMLCanvasElement;
 }
+
 
 /** Where the light's marker and its hemisphere are on screen (`Viewer.lightOnScreen`), CSS pixels. */
 export interface LightOnScreen {
@@ -153,9 +165,10 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 
 		super();
 		this.container = container;
-		this.canvas = document.createElement( 'canvas' );
+		this.canvas = options.canvas ?? document.createElement( 'canvas' );
 		this.canvas.className = 'viewer-canvas';
-		const context = this.canvas.getContext( 'webgl2', { antialias: options.antialias ?? true, alpha: false } );
+		// Returns the canvas's context when it has one already (context attributes apply only the first time).
+		const context = this.canvas.getContext( 'webgl2', viewerContextAttributes( options.antialias ?? true ) );
 		if ( ! context ) throw new ViewerUnavailableError( 'WebGL 2 is not available or is turned off.' );
 		try {
 
@@ -184,6 +197,8 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		this.bindMaps();
 		this.ownPose = ! options.pose;
 		this.state = { ...defaultViewState(), ...options.state };
+		this.shadingFit = options.material ?? null;
+		this.compileFirst();
 		this.current = this.modelEntry( this.state.model );
 		this.modelGroup.add( this.current.mesh );
 		this.fitModel();
@@ -206,10 +221,38 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		this.resizeObserver.observe( container );
 		this.resize();
 		this.settleTimer = setInterval( () => this.reportSettled(), 100 );
-		// Compile the shaders while the maps load (in parallel where KHR_parallel_shader_compile is), not
-		// in the first frame after them.
-		this.renderer.compileAsync( this.scene, this.camera ).catch( () => undefined );
 		this.renderer.setAnimationLoop( this.frame );
+
+	}
+
+	/**
+	 * Starts compiling the shaders the first frame draws with, before the model is built: the GPU process
+	 * compiles them (in parallel where KHR_parallel_shader_compile is) while this thread tessellates the
+	 * model and the maps load, instead of in the first frame. They are compiled as they will be drawn: the
+	 * state's shading with the sample's fit (it decides the cloth shader's variant), its light kind (which
+	 * lights a lit shader is made for), the model's sides (a closed model culls its back faces), and a
+	 * stand-in mesh with the model's attributes (position, normal, tangent, uv: a shader's variant follows
+	 * them). The marker is compiled with it.
+	 */
+	private compileFirst(): void {
+
+		const state = this.state;
+		this.applyShading();
+		this.lights.kind = state.light;
+		this.lights.update();
+		const side = isClosedModel( state.model ) ? FrontSide : DoubleSide;
+		for ( const material of Object.values( this.materials ) ) {
+
+			material.side = side;
+			material.needsUpdate = true;
+
+		}
+
+		const standIn = new Mesh( standInGeometry(), this.materials[ state.shading ] );
+		this.modelGroup.add( standIn );
+		this.renderer.compileAsync( this.scene, this.camera ).catch( () => undefined );
+		this.modelGroup.remove( standIn );
+		standIn.geometry.dispose();
 
 	}
 
@@ -447,6 +490,13 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 
 	}
 
+	/** The maps drawn now (for tests and tools; it allocates). */
+	mapsInfo(): { shown: boolean; albedo: MapInfo; normal: MapInfo } {
+
+		return { shown: this.mapsShown, albedo: mapInfo( this.textures.albedo ), normal: mapInfo( this.textures.normal ) };
+
+	}
+
 	/** Whether maps are shown yet (nothing is drawn of the model before). */
 	get hasMaps(): boolean {
 
@@ -507,7 +557,8 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		if ( ! this.firstFrameDrawn ) {
 
 			this.firstFrameDrawn = true;
-			performance.mark( 'selvedge:first-frame' );
+			// Once only (it allocates): what the first frame was drawn with, for tests and the benchmark.
+			performance.mark( 'selvedge:first-frame', { detail: { mipmaps: mapInfo( this.textures.albedo ).mipmaps } } );
 
 		}
 
@@ -734,6 +785,40 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		this.renderWaiters = [];
 
 	}
+
+}
+
+/** What a map's texture is: its size, and its mip levels (the GPU's own, or a chain built on the CPU). */
+export interface MapInfo {
+	width: number;
+	height: number;
+	/** 'chain': levels built on the CPU (`loading/normalMips.ts`); 'gpu': the GPU's own; 'none': a placeholder. */
+	mipmaps: 'chain' | 'gpu' | 'none';
+	levels: number;
+	lodBias: number;
+}
+
+function mapInfo( texture: Texture ): MapInfo {
+
+	const image = texture.image as { width?: number; height?: number } | null;
+	const chain = texture.mipmaps?.length ?? 0;
+	const width = image?.width ?? 0, height = image?.height ?? 0;
+	const mipmaps = chain > 0 ? 'chain' : texture.generateMipmaps && width * height > 1 ? 'gpu' : 'none';
+	const levels = chain > 0 ? chain : mipmaps === 'gpu' ? Math.floor( Math.log2( Math.max( width, height ) ) ) + 1 : 1;
+	return { width, height, mipmaps, levels, lodBias: lodBiasOf( texture ) };
+
+}
+
+/** A geometry with the attributes of a `PatchGeometry` (one degenerate triangle): to compile shaders for it. */
+function standInGeometry(): BufferGeometry {
+
+	const geometry = new BufferGeometry();
+	geometry.setIndex( new BufferAttribute( new Uint16Array( 3 ), 1 ) );
+	geometry.setAttribute( 'position', new BufferAttribute( new Float32Array( 9 ), 3 ) );
+	geometry.setAttribute( 'normal', new BufferAttribute( new Float32Array( 9 ), 3 ) );
+	geometry.setAttribute( 'tangent', new BufferAttribute( new Float32Array( 12 ), 4 ) );
+	geometry.setAttribute( 'uv', new BufferAttribute( new Float32Array( 6 ), 2 ) );
+	return geometry;
 
 }
 

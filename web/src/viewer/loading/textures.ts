@@ -4,9 +4,13 @@ import {
 
 import { MipChain, MipLoader } from './MipLoader.js';
 import { MIP_LOD_BIAS } from './normalMips.js';
+import { decodePng, type DecodedImage } from './pngDecode.js';
 
-/** A map as loaded: its mip chain built on the CPU, or (where workers cannot read texels) a bitmap. */
-export type MapImage = MipChain | ImageBitmap;
+/**
+ * A map as loaded: its mip chain built on the CPU, or its texels alone (a PNG decoded here), or a bitmap
+ * (any other file); the last two are drawn with the GPU's own mipmaps.
+ */
+export type MapImage = MipChain | DecodedImage | ImageBitmap;
 
 /** What failed while loading a map, for the page to say. */
 export class MapLoadError extends Error {
@@ -25,13 +29,14 @@ export class MapLoadError extends Error {
 
 export type MapKind = 'albedo' | 'normal';
 
-/**
- * Fetches an image and decodes it off the main thread into an ImageBitmap, flipped so row 0 is the
- * bottom (uv v up, as the capture frame) and left exactly as stored: no premultiplied alpha (the
- * normal map's alpha is gloss, not coverage) and no colour-space conversion (normal maps are data;
- * the albedo's sRGB decode happens in the GPU's sampler).
- */
-export async function fetchBitmap( url: string, what: string, signal?: AbortSignal ): Promise<ImageBitmap> {
+/** A map's file as fetched: its bytes, decoded on the page and handed to the map worker. */
+export interface MapFile {
+	url: string;
+	blob: Blob;
+}
+
+/** Fetches a map's file; `what` names it in the error ("albedo map"). */
+export async function fetchMapFile( url: string, what: string, signal?: AbortSignal ): Promise<MapFile> {
 
 	let response: Response;
 	try {
@@ -46,10 +51,30 @@ export async function fetchBitmap( url: string, what: string, signal?: AbortSign
 	}
 
 	if ( ! response.ok ) throw new MapLoadError( what, url, `HTTP ${ response.status }` );
-	const blob = await response.blob();
 	try {
 
-		return await createImageBitmap( blob, { imageOrientation: 'flipY', premultiplyAlpha: 'none', colorSpaceConversion: 'none' } );
+		return { url, blob: await response.blob() };
+
+	} catch ( error ) {
+
+		if ( ( error as Error ).name === 'AbortError' ) throw error;
+		throw new MapLoadError( what, url, 'network error' );
+
+	}
+
+}
+
+/**
+ * Fetches an image and decodes it off the main thread into an ImageBitmap, flipped so row 0 is the
+ * bottom (uv v up, as the capture frame) and left exactly as stored: no premultiplied alpha and no
+ * colour-space conversion (as `decodeMapFile` leaves a file that is not a PNG).
+ */
+export async function fetchBitmap( url: string, what: string, signal?: AbortSignal ): Promise<ImageBitmap> {
+
+	const file = await fetchMapFile( url, what, signal );
+	try {
+
+		return await createImageBitmap( file.blob, { imageOrientation: 'flipY', premultiplyAlpha: 'none', colorSpaceConversion: 'none' } );
 
 	} catch {
 
@@ -60,20 +85,42 @@ export async function fetchBitmap( url: string, what: string, signal?: AbortSign
 }
 
 /**
- * Fetches a pair of maps (albedo and normal, drawn together) and builds their mip levels in the page's
- * map worker (normals averaged as vectors, weighted by the albedo's luminance, albedo in linear light,
- * each level a Gaussian low-pass: `normalMips.ts`; `tiles`: the maps are repeat tiles, filtered round
- * their edges); where the browser cannot do that in a worker, the maps as ImageBitmaps, whose mipmaps
- * the GPU makes.
+ * Decodes a map's file exactly as stored, row 0 its bottom row (uv v up, as the capture frame): a PNG
+ * by `pngDecode.ts` (the texels themselves: so whether an albedo is opaque, and a normal map's mean
+ * gloss, are known before it is drawn); anything else into an ImageBitmap, decoded off the main thread,
+ * flipped, with no premultiplied alpha (the normal map's alpha is gloss, not coverage) and no
+ * colour-space conversion (normal maps are data; the albedo's sRGB decode happens in the GPU's sampler).
  */
-export async function fetchMaps( albedoUrl: string, normalUrl: string, tiles: boolean, signal?: AbortSignal ): Promise<[ MapImage, MapImage ]> {
+export async function decodeMapFile( file: MapFile, what: string ): Promise<DecodedImage | ImageBitmap> {
+
+	const png = await decodePng( new Uint8Array( await file.blob.arrayBuffer() ), { flipY: true } );
+	if ( png ) return png;
+	try {
+
+		return await createImageBitmap( file.blob, { imageOrientation: 'flipY', premultiplyAlpha: 'none', colorSpaceConversion: 'none' } );
+
+	} catch {
+
+		throw new MapLoadError( what, file.url, 'not a readable image' );
+
+	}
+
+}
+
+/**
+ * Builds the mip chains of a pair of maps (albedo and normal, drawn together) in the page's map worker
+ * (normals averaged as vectors, weighted by the albedo's luminance, albedo in linear light, each level a
+ * Gaussian low-pass: `normalMips.ts`; `tiles`: the maps are repeat tiles, filtered round their edges);
+ * where the browser cannot do that in a worker, the maps decoded here, whose mipmaps the GPU makes.
+ */
+export async function buildMipChains( albedo: MapFile, normal: MapFile, tiles: boolean, signal?: AbortSignal ): Promise<[ MapImage, MapImage ]> {
 
 	const loader = MipLoader.get();
 	if ( loader ) {
 
 		try {
 
-			return await loader.load( albedoUrl, normalUrl, tiles, signal );
+			return await loader.load( albedo.blob, normal.blob, tiles, signal );
 
 		} catch ( error ) {
 
@@ -82,8 +129,8 @@ export async function fetchMaps( albedoUrl: string, normalUrl: string, tiles: bo
 			if ( ! reply.unsupported ) {
 
 				throw reply.which === 'normal'
-					? new MapLoadError( 'normal map', normalUrl, reply.error )
-					: new MapLoadError( 'albedo map', albedoUrl, reply.error );
+					? new MapLoadError( 'normal map', normal.url, reply.error )
+					: new MapLoadError( 'albedo map', albedo.url, reply.error );
 
 			}
 
@@ -91,18 +138,21 @@ export async function fetchMaps( albedoUrl: string, normalUrl: string, tiles: bo
 
 	}
 
-	return Promise.all( [ fetchBitmap( albedoUrl, 'albedo map', signal ), fetchBitmap( normalUrl, 'normal map', signal ) ] );
+	return Promise.all( [ decodeMapFile( albedo, 'albedo map' ), decodeMapFile( normal, 'normal map' ) ] );
 
 }
 
 /**
  * A repeating, mipmapped texture of a map: sRGB for albedo, linear data for normals; trilinear, and
- * anisotropic as the viewer sets it. A mip chain is uploaded level by level as it is (no GPU mipmaps).
+ * anisotropic as the viewer sets it. A mip chain is uploaded level by level as it is (no GPU mipmaps);
+ * texels alone or a bitmap get the GPU's own mipmaps (2 × 2 boxes: quick, for a first frame; the far
+ * view's filtering is the chain's).
  * `userData.lodBias` is the LOD bias the materials sample it with: MIP_LOD_BIAS for the chain's
  * Gaussian levels (see `normalMips.ts`), 0 for the GPU's own box mipmaps. `userData.opaque` says that
  * an albedo has no transparent texel (then the materials skip their trim test: a shader that can
  * discard loses the early depth test, and a software renderer then shades every hidden fragment);
- * it is only known, and true, for a mip chain read to its last texel.
+ * it is known, and true, only where the texels were read to the last (a chain or a decoded PNG).
+ * `userData.meanAlpha` is the mean of the alpha channel (a normal map's gloss) where the texels are at hand.
  */
 export function mapTexture( image: MapImage, kind: MapKind, anisotropy = 1 ): Texture {
 
@@ -117,6 +167,16 @@ export function mapTexture( image: MapImage, kind: MapKind, anisotropy = 1 ): Te
 
 	}
 
+	if ( isDecoded( image ) ) {
+
+		const texture = new DataTexture( image.data, image.width, image.height );
+		texture.userData.lodBias = 0;
+		texture.userData.opaque = kind !== 'albedo' || allOpaque( image.data );
+		texture.userData.meanAlpha = meanAlphaOf( image.data );
+		return settings( texture, kind, anisotropy, true );
+
+	}
+
 	const bitmap = image;
 	const texture = settings( new Texture( bitmap ), kind, anisotropy, true );
 	texture.userData.lodBias = 0;
@@ -124,6 +184,21 @@ export function mapTexture( image: MapImage, kind: MapKind, anisotropy = 1 ): Te
 	// The bitmap is the texture's only copy once uploaded; free it with the texture.
 	texture.addEventListener( 'dispose', () => bitmap.close() );
 	return texture;
+
+}
+
+function isDecoded( image: MapImage ): image is DecodedImage {
+
+	return ( image as DecodedImage ).data instanceof Uint8Array;
+
+}
+
+/** The mean alpha of RGBA8 data, 0…1. */
+function meanAlphaOf( rgba: Uint8Array ): number {
+
+	let sum = 0;
+	for ( let i = 3; i < rgba.length; i += 4 ) sum += rgba[ i ];
+	return sum / ( Math.max( 1, rgba.length / 4 ) * 255 );
 
 }
 

@@ -28,6 +28,13 @@ export interface CatalogueModel {
 /** Which models are closed: the dress form is capped at the base, neck and arms; the others are open sheets or tubes. */
 const CLOSED: Record<ModelName, boolean> = { swatch: false, drape: false, sleeve: false, mannequin: true };
 
+/** Whether a model is closed (see `CatalogueModel.closed`), without building it. */
+export function isClosedModel( name: ModelName ): boolean {
+
+	return CLOSED[ name ];
+
+}
+
 /**
  * Quads per patch along u and v: enough for smooth silhouettes and flex, ~30–60k triangles (swatch 4
  * patches: 4.6k; drape 96: 36.9k; sleeve 32: 32.8k; mannequin 130: 43.9k). The mannequin's grids meet

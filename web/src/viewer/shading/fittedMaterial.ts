@@ -185,11 +185,14 @@ function isDrawable( image: unknown ): boolean {
 }
 
 /**
- * The mean alpha (the web normal map's gloss) of a texture: from its own mip chain when it has one — a
- * level of at most 64 × 64 texels, whose filter keeps the mean — else from a small copy of its image.
+ * The mean alpha (the web normal map's gloss) of a texture: as its loader measured it
+ * (`userData.meanAlpha`), else from its own mip chain when it has one — a level of at most 64 × 64
+ * texels, whose filter keeps the mean — else from a small copy of its image.
  */
-export function textureMeanAlpha( texture: { image: unknown; mipmaps?: unknown[] } ): number | null {
+export function textureMeanAlpha( texture: { image: unknown; mipmaps?: unknown[]; userData?: Record<string, unknown> } ): number | null {
 
+	const measured = texture.userData?.meanAlpha;
+	if ( typeof measured === 'number' ) return measured;
 	const levels = ( texture.mipmaps ?? [] ) as MipLevel[];
 	const level = levels.find( ( candidate ) => candidate?.data && candidate.width * candidate.height <= 4096 );
 	if ( level ) {
