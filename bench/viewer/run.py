@@ -578,6 +578,10 @@ TIMING_JS = """() => {
     const nav = performance.getEntriesByType('navigation')[0];
     const res = performance.getEntriesByType('resource').map((r) => [r.name.replace(location.origin, ''),
         r.initiatorType, r.startTime, r.responseEnd, r.encodedBodySize, r.transferSize]);
+    // The viewer's map worker fetches the maps: not in the page's resource timing, so the page reports them.
+    const viewer = window.selvedgeViewer;
+    for (const f of (viewer && viewer.mapFiles ? viewer.mapFiles() : []))
+        res.push([f.url.replace(location.origin, ''), 'worker', f.requested, f.received, f.bytes, f.bytes]);
     return { firstFrame: mark('selvedge:first-frame'), fullResolution: mark('selvedge:full-resolution'),
         responseEnd: nav ? nav.responseEnd : null, domContentLoaded: nav ? nav.domContentLoadedEventEnd : null,
         loadEvent: nav ? nav.loadEventEnd : null, resources: res, longTasks: window.__benchLongTasks || [] };

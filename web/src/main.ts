@@ -3,7 +3,7 @@
 
 import './styles/base.css';
 
-import { createViewerCanvas } from './viewer/viewerCanvas.js';
+import { MipLoader } from './viewer/loading/MipLoader.js';
 
 const app = document.getElementById( 'app' ) ?? document.body;
 const path = window.location.pathname;
@@ -16,10 +16,9 @@ if ( sample ) {
 	// addresses are in it, and the first frame waits for them.
 	const response = fetch( `/api/samples/${ encodeURIComponent( id ) }` );
 	response.catch( () => undefined ); // the page reports a failure when it reads the answer
-	const page = import( './pages/samplePage.js' );
-	// With both on their way, the view's WebGL context is made (it waits on the GPU process meanwhile).
-	const canvas = createViewerCanvas();
-	void page.then( ( module ) => module.mountSamplePage( app, id, { response, canvas } ) );
+	// The map worker starts too: it fetches and decodes the first maps while this thread makes the view.
+	MipLoader.get();
+	void import( './pages/samplePage.js' ).then( ( page ) => page.mountSamplePage( app, id, { response } ) );
 
 } else if ( /^\/compare\/?$/.test( path ) ) {
 

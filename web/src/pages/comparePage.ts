@@ -7,7 +7,7 @@ import '../styles/compare.css';
 
 import { ApiError, getSample } from '../api/client.js';
 import { COMPARE_PARAMS, compareIds, factsLine, MAX_COMPARE } from '../compare/compareList.js';
-import { fetchMapLevel, loadSampleMaps, planMaps, type MapFile, type MapPlan, type SampleRecord } from '../viewer/loading/progressive.js';
+import { loadMapLevel, loadSampleMaps, planMaps, type MapImage, type MapPlan, type SampleRecord } from '../viewer/loading/progressive.js';
 import { GESTURES } from '../viewer/controls/gestures.js';
 import { MapLoadError } from '../viewer/loading/textures.js';
 import { MODEL_NAMES } from '../viewer/models/catalogueModels.js';
@@ -330,11 +330,11 @@ export function mountComparePage( app: HTMLElement ): void {
 
 		}
 
-		return { plan, first: fetchMapLevel( plan, 0, abort.signal ), material: sample.material ?? null };
+		return { plan, first: loadMapLevel( plan, 0, abort.signal ), material: sample.material ?? null };
 
 	};
 
-	const load = async ( panel: Panel, viewer: Viewer, plan: MapPlan, first: Promise<[ MapFile, MapFile ]> ): Promise<void> => {
+	const load = async ( panel: Panel, viewer: Viewer, plan: MapPlan, first: Promise<[ MapImage, MapImage ]> ): Promise<void> => {
 
 		try {
 

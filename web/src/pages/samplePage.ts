@@ -26,8 +26,9 @@ import type { CaptureLight, FullSample } from '../sample/types.js';
 import { GestureHints } from '../viewer/controls/GestureHints.js';
 import { ScaleBar } from '../viewer/ScaleBar.js';
 import { tiltSlantFromDirection } from '../viewer/controls/lightDirection.js';
+import { MipLoader } from '../viewer/loading/MipLoader.js';
 import { MapLoadError } from '../viewer/loading/textures.js';
-import { fetchMapLevel, loadSampleMaps } from '../viewer/loading/progressive.js';
+import { loadMapLevel, loadSampleMaps } from '../viewer/loading/progressive.js';
 import { planMaps, type SampleRecord } from '../viewer/loading/sampleMaps.js';
 import { parseBackLighting, writeBackLighting } from '../viewer/state/backLighting.js';
 import { parseViewState, serializeViewState, type ViewState } from '../viewer/state/ViewState.js';
@@ -52,6 +53,8 @@ declare global {
 			shading: Viewer[ 'shadingParams' ];
 			/** The maps drawn now: their size, mip levels and how those were made (first frame, or full resolution). */
 			maps: Viewer[ 'mapsInfo' ];
+			/** The map files the map worker fetched, with when (for the benchmark: they are not in the page's resource timing). */
+			mapFiles: () => MipLoader[ 'files' ];
 		};
 	}
 }
@@ -68,8 +71,6 @@ export interface SamplePageOptions {
 	 * loaded, so the record is on its way while the scripts are).
 	 */
 	response?: Promise<Response>;
-	/** The view's canvas, its WebGL context made already (`createViewerCanvas`). */
-	canvas?: HTMLCanvasElement;
 }
 
 export async function mountSamplePage( app: HTMLElement, id: string, options: SamplePageOptions = {} ): Promise<void> {
@@ -163,7 +164,7 @@ export async function mountSamplePage( app: HTMLElement, id: string, options: Sa
 
 	// The first maps download (and decode) while the viewer starts: its WebGL context and model take a while.
 	const plan = planMaps( sample );
-	const firstMaps = plan ? fetchMapLevel( plan, 0 ) : null;
+	const firstMaps = plan ? loadMapLevel( plan, 0 ) : null;
 
 	// Choosing a photograph in the photo check moves the viewer's light to that photograph's (once there is a viewer).
 	let photoLight: ( light: CaptureLight ) => void = () => undefined;
@@ -184,7 +185,7 @@ export async function mountSamplePage( app: HTMLElement, id: string, options: Sa
 	let viewer: Viewer;
 	try {
 
-		viewer = new Viewer( section, { state, backLighting: back.on, material: sample.material ?? null, canvas: options.canvas } );
+		viewer = new Viewer( section, { state, backLighting: back.on, material: sample.material ?? null } );
 
 	} catch ( error ) {
 
@@ -211,6 +212,7 @@ export async function mountSamplePage( app: HTMLElement, id: string, options: Sa
 		backLighting: () => viewer.backLighting,
 		shading: () => viewer.shadingParams(),
 		maps: () => viewer.mapsInfo(),
+		mapFiles: () => MipLoader.get()?.files ?? [],
 	};
 
 	const writeUrl = (): void => {

@@ -16,7 +16,6 @@ import { ClothMaterial } from './shading/ClothMaterial.js';
 import { textureMeanAlpha, resolveShading, type ShadingFit, type ShadingParams } from './shading/fittedMaterial.js';
 import { lodBiasOf } from './shading/mapLodBias.js';
 import { NormalsMaterial } from './shading/NormalsMaterial.js';
-import { viewerContextAttributes } from './viewerCanvas.js';
 import { maxSlantFor } from './state/backLighting.js';
 import { defaultViewState, type CameraPose, type ViewState } from './state/ViewState.js';
 
@@ -47,11 +46,6 @@ export interface ViewerOptions {
 	 * the cloth shader's variant. Default none (the fixed defaults).
 	 */
 	material?: ShadingFit | null;
-	/**
-	 * The canvas to draw on; its WebGL 2 context may exist already (made by `createViewerCanvas`, with
-	 * the same `antialias`). Default a new canvas.
-	 */
-	canvas?: HTMLCanvasElement;
 }
 
 
@@ -165,10 +159,9 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 
 		super();
 		this.container = container;
-		this.canvas = options.canvas ?? document.createElement( 'canvas' );
+		this.canvas = document.createElement( 'canvas' );
 		this.canvas.className = 'viewer-canvas';
-		// Returns the canvas's context when it has one already (context attributes apply only the first time).
-		const context = this.canvas.getContext( 'webgl2', viewerContextAttributes( options.antialias ?? true ) );
+		const context = this.canvas.getContext( 'webgl2', { antialias: options.antialias ?? true, alpha: false } );
 		if ( ! context ) throw new ViewerUnavailableError( 'WebGL 2 is not available or is turned off.' );
 		try {
 

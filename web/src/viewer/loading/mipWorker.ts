@@ -1,36 +1,51 @@
-// The map worker: takes a pair of maps (albedo and normal; their bytes, or URLs it fetches), decodes
-// each exactly as stored (no premultiplied alpha: the normal map's alpha is gloss, and a 2D canvas would
-// zero the normals where it is 0; no colour conversion) — a PNG by `pngDecode.ts`, anything else
-// through a WebGL 2 texture of its own OffscreenCanvas read back — and builds the mip levels
-// (`normalMips.ts`; the normal map's weighted by the albedo's luminance), all off the main thread.
-// Answers `MipReply`; transfers the levels' buffers.
+// The map worker: fetches a pair of maps (albedo and normal), decodes each exactly as stored (no
+// premultiplied alpha: the normal map's alpha is gloss, and a 2D canvas would zero the normals where it
+// is 0; no colour conversion) — a PNG by `pngDecode.ts`, anything else through a WebGL 2 texture of its
+// own OffscreenCanvas read back — and builds their mip levels (`normalMips.ts`; the normal map's
+// weighted by the albedo's luminance), all off the main thread. Answers `MipReply`.
+//
+// Two requests. 'decode': the two maps' texels as stored (a PNG only: no GPU context on the way), for
+// the viewer's first frame; the worker keeps them, so that 'chains' for the same files does not fetch
+// and decode them again. 'chains': the mip levels (their buffers transferred).
 
 import { albedoMips, normalMips, type MipLevel } from './normalMips.js';
-import { decodePng } from './pngDecode.js';
-
-/** A map as the worker gets it: the file's bytes (fetched by the page), or its URL. */
-export type MapSource = Blob | string;
+import { decodePng, type DecodedImage } from './pngDecode.js';
 
 export interface MipRequest {
 	id: number;
-	/** Set: cancel request `id`. */
-	cancel?: boolean;
+	/** 'decode': the texels, PNG only; 'chains': the mip chains; 'cancel': stop request `id`. */
+	kind: 'decode' | 'chains' | 'cancel';
 	/** The pair of maps drawn together (the albedo weighs the normal map's levels: `normalMips.ts`). */
-	albedo?: MapSource;
-	normal?: MapSource;
+	albedoUrl?: string;
+	normalUrl?: string;
 	/** The maps are repeat tiles: their levels are filtered round their edges (else clamped at them). */
 	tiles?: boolean;
 }
 
+/** When a file the worker fetched was requested and its last byte received (ms since the epoch), and its size. */
+export interface FileTiming {
+	url: string;
+	requested: number;
+	received: number;
+	bytes: number;
+}
+
 export type MipReply =
-	| { id: number; albedo: MipLevel[]; normal: MipLevel[] }
+	| { id: number; albedo: MipLevel[]; normal: MipLevel[]; files: FileTiming[] }
+	| { id: number; decoded: [ DecodedImage, DecodedImage ]; files: FileTiming[] }
 	| { id: number; error: string; which?: 'albedo' | 'normal'; unsupported?: boolean };
+
+type Texels = DecodedImage | { error: string; unsupported?: boolean };
 
 const scope = self as unknown as {
 	onmessage: ( ( event: MessageEvent<MipRequest> ) => void ) | null;
 	postMessage: ( message: MipReply, transfer?: Transferable[] ) => void;
 };
 const pending = new Map<number, AbortController>();
+/** The files fetched since the last reply (for the page's measurements: the worker's fetches are not in its timeline). */
+let fetched: FileTiming[] = [];
+/** Texels decoded for 'decode', by URL, until a 'chains' request for them takes them. */
+const kept = new Map<string, Promise<Texels>>();
 let gl: WebGL2RenderingContext | null | undefined;
 
 /** The texels of `bitmap`, RGBA, row 0 first (the bitmap's first row). */
@@ -65,39 +80,32 @@ function readTexels( bitmap: ImageBitmap ): Uint8Array | null {
 
 }
 
-/** A map's texels, row 0 its bottom row, or what went wrong. */
-async function texelsOf( source: MapSource, signal: AbortSignal ): Promise<{ texels: Uint8Array; width: number; height: number } | { error: string; unsupported?: boolean }> {
+/** A map's texels, row 0 its bottom row, or what went wrong; `pngOnly`: a file that is not a PNG is 'unsupported'. */
+async function texelsOf( url: string, signal: AbortSignal, pngOnly: boolean ): Promise<Texels> {
 
-	let blob: Blob;
-	if ( typeof source === 'string' ) {
+	let bytes: Uint8Array;
+	try {
 
-		let response: Response;
-		try {
-
-			response = await fetch( source, { signal } );
-
-		} catch {
-
-			return { error: 'network error' };
-
-		}
-
+		const requested = performance.timeOrigin + performance.now();
+		const response = await fetch( url, { signal } );
 		if ( ! response.ok ) return { error: `HTTP ${ response.status }` };
-		blob = await response.blob();
+		bytes = new Uint8Array( await response.arrayBuffer() );
+		fetched.push( { url, requested, received: performance.timeOrigin + performance.now(), bytes: bytes.length } );
 
-	} else {
+	} catch {
 
-		blob = source;
+		return { error: 'network error' };
 
 	}
 
-	const png = await decodePng( new Uint8Array( await blob.arrayBuffer() ), { flipY: true } );
-	if ( png ) return { texels: png.data, width: png.width, height: png.height };
+	const png = await decodePng( bytes, { flipY: true } );
+	if ( png ) return png;
+	if ( pngOnly ) return { error: 'not a PNG', unsupported: true };
 
 	let bitmap: ImageBitmap;
 	try {
 
-		bitmap = await createImageBitmap( blob, { imageOrientation: 'flipY', premultiplyAlpha: 'none', colorSpaceConversion: 'none' } );
+		bitmap = await createImageBitmap( new Blob( [ bytes as Uint8Array<ArrayBuffer> ] ), { imageOrientation: 'flipY', premultiplyAlpha: 'none', colorSpaceConversion: 'none' } );
 
 	} catch {
 
@@ -109,7 +117,7 @@ async function texelsOf( source: MapSource, signal: AbortSignal ): Promise<{ tex
 
 		const texels = readTexels( bitmap );
 		if ( ! texels ) return { error: 'no WebGL 2 in workers', unsupported: true };
-		return { texels, width: bitmap.width, height: bitmap.height };
+		return { data: texels, width: bitmap.width, height: bitmap.height };
 
 	} finally {
 
@@ -119,17 +127,59 @@ async function texelsOf( source: MapSource, signal: AbortSignal ): Promise<{ tex
 
 }
 
-async function build( request: MipRequest, signal: AbortSignal ): Promise<MipReply> {
+/** The texels 'decode' kept for `url` (taken: once), else fetched and decoded now. */
+function takeTexels( url: string, signal: AbortSignal ): Promise<Texels> {
 
-	const { id, tiles = true } = request;
-	const [ albedo, normal ] = await Promise.all( [ texelsOf( request.albedo ?? '', signal ), texelsOf( request.normal ?? '', signal ) ] );
+	const known = kept.get( url );
+	kept.delete( url );
+	return known ?? texelsOf( url, signal, false );
+
+}
+
+function takeFetched(): FileTiming[] {
+
+	const files = fetched;
+	fetched = [];
+	return files;
+
+}
+
+async function decode( request: MipRequest, signal: AbortSignal ): Promise<MipReply> {
+
+	const { id, albedoUrl = '', normalUrl = '' } = request;
+	// Kept whatever becomes of this request (a 'chains' request may follow it), unless it fails.
+	const pair = [ albedoUrl, normalUrl ].map( ( url ) => {
+
+		const texels = texelsOf( url, signal, true );
+		kept.set( url, texels );
+		return texels;
+
+	} );
+	const [ albedo, normal ] = await Promise.all( pair );
+	if ( 'error' in albedo || 'error' in normal ) {
+
+		kept.delete( albedoUrl );
+		kept.delete( normalUrl );
+		return 'error' in albedo ? { id, which: 'albedo', ...albedo } : { id, which: 'normal', ...( normal as { error: string } ) };
+
+	}
+
+	return { id, decoded: [ albedo, normal ], files: takeFetched() };
+
+}
+
+async function chains( request: MipRequest, signal: AbortSignal ): Promise<MipReply> {
+
+	const { id, albedoUrl = '', normalUrl = '', tiles = true } = request;
+	const [ albedo, normal ] = await Promise.all( [ takeTexels( albedoUrl, signal ), takeTexels( normalUrl, signal ) ] );
 	if ( 'error' in albedo ) return { id, which: 'albedo', ...albedo };
 	if ( 'error' in normal ) return { id, which: 'normal', ...normal };
-	const weights = albedo.width === normal.width && albedo.height === normal.height ? albedo.texels : undefined;
+	const weights = albedo.width === normal.width && albedo.height === normal.height ? albedo.data : undefined;
 	return {
 		id,
-		albedo: albedoMips( albedo.texels, albedo.width, albedo.height, tiles ),
-		normal: normalMips( normal.texels, normal.width, normal.height, tiles, weights ),
+		albedo: albedoMips( albedo.data, albedo.width, albedo.height, tiles ),
+		normal: normalMips( normal.data, normal.width, normal.height, tiles, weights ),
+		files: takeFetched(),
 	};
 
 }
@@ -137,7 +187,7 @@ async function build( request: MipRequest, signal: AbortSignal ): Promise<MipRep
 scope.onmessage = ( event ) => {
 
 	const request = event.data;
-	if ( request.cancel ) {
+	if ( request.kind === 'cancel' ) {
 
 		pending.get( request.id )?.abort();
 		return;
@@ -146,10 +196,12 @@ scope.onmessage = ( event ) => {
 
 	const abort = new AbortController();
 	pending.set( request.id, abort );
-	void build( request, abort.signal ).then( ( reply ) => {
+	const work = request.kind === 'decode' ? decode( request, abort.signal ) : chains( request, abort.signal );
+	void work.then( ( reply ) => {
 
 		pending.delete( request.id );
 		if ( abort.signal.aborted ) return;
+		// Decoded texels are copied (the worker keeps its own for the chains); levels are transferred.
 		scope.postMessage( reply, 'albedo' in reply ? [ ...reply.albedo, ...reply.normal ].map( ( level ) => level.data.buffer as ArrayBuffer ) : [] );
 
 	}, ( error: unknown ) => {

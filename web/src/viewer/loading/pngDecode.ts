@@ -83,21 +83,38 @@ function readChunks( bytes: Uint8Array ): Header | null {
 async function inflate( parts: Uint8Array[], expected: number ): Promise<Uint8Array | null> {
 
 	if ( typeof DecompressionStream === 'undefined' ) return null;
-	const stream = new Blob( parts as BlobPart[] ).stream().pipeThrough( new DecompressionStream( 'deflate' ) );
+	const stream = new DecompressionStream( 'deflate' );
+	// Written straight in (a Blob's stream would read the bytes back through the browser's blob store).
+	const writer = stream.writable.getWriter();
+	const written = ( async () => {
+
+		for ( const part of parts ) await writer.write( part as Uint8Array<ArrayBuffer> );
+		await writer.close();
+
+	} )();
+	written.catch( () => undefined ); // a corrupt stream fails the reader too, which answers for it
 	const out = new Uint8Array( expected );
 	let filled = 0;
-	const reader = stream.getReader();
+	const reader = stream.readable.getReader();
 	try {
 
 		for ( ;; ) {
 
 			const { done, value } = await reader.read();
 			if ( done ) break;
-			if ( filled + value.length > expected ) return null; // more than the header says: not ours
+			if ( filled + value.length > expected ) {
+
+				void reader.cancel().catch( () => undefined );
+				return null; // more than the header says: not ours
+
+			}
+
 			out.set( value, filled );
 			filled += value.length;
 
 		}
+
+		await written;
 
 	} catch {
 

@@ -1,28 +1,33 @@
 // Progressive map loading for a viewer (the sample page, the compare page): a quick first frame, then the
 // maps the view is correct with.
 //
-// First frame: the smallest level of each map, decoded on the page (`decodeMapFile`: a PNG's texels as
-// stored, so the albedo's opacity and the gloss's mean are known and the shaders compiled for them stay
-// the ones drawn with) and drawn with the GPU's own mipmaps — no worker, no second GPU context on the
-// way. Then full resolution: the largest level's Gaussian mip chains, built in the map worker
-// (`normalMips.ts`; needed for a correct far view), replace them. When the smallest level is the only
-// one, its files are fetched once and the worker builds the chains from the same bytes.
+// First frame: the smallest level of each map, fetched and decoded in the map worker while the page
+// makes its WebGL context and model (`loadMapPair`: a PNG's texels as stored, so the albedo's opacity
+// and the gloss's mean are known and the shaders compiled for them stay the ones drawn with), drawn
+// with the GPU's own mipmaps; no GPU context of the worker's on the way. Then full resolution: the
+// largest level's Gaussian mip chains, built in the worker (`normalMips.ts`; needed for a correct far
+// view), replace them. When the smallest level is the only one, the worker builds the chains from the
+// texels it decoded for the first frame.
 
 import type { Viewer } from '../Viewer.js';
 import { planMaps, type MapPlan, type SampleRecord } from './sampleMaps.js';
-import { MipLoader } from './MipLoader.js';
-import { buildMipChains, decodeMapFile, fetchMapFile, mapTexture, type MapFile, type MapImage } from './textures.js';
+import { buildMipChains, loadMapPair, mapTexture, type MapImage } from './textures.js';
 
 export type MapsPhase = 'preview' | 'ready';
 
-/** Albedo and normal files at one level of the plan (0: the smallest; past the end: full resolution). */
-export function fetchMapLevel( plan: MapPlan, level: number, signal?: AbortSignal ): Promise<[ MapFile, MapFile ]> {
+/** The albedo's and the normal map's URLs at one level of the plan (0: the smallest; past the end: full resolution). */
+function levelUrls( plan: MapPlan, level: number ): [ string, string ] {
 
 	const { albedo, normal } = plan.levels;
-	const pair = Promise.all( [
-		fetchMapFile( albedo[ Math.min( level, albedo.length - 1 ) ], 'albedo map', signal ),
-		fetchMapFile( normal[ Math.min( level, normal.length - 1 ) ], 'normal map', signal ),
-	] );
+	return [ albedo[ Math.min( level, albedo.length - 1 ) ], normal[ Math.min( level, normal.length - 1 ) ] ];
+
+}
+
+/** Albedo and normal at one level of the plan, as stored (for a first frame: `loadMapPair`). */
+export function loadMapLevel( plan: MapPlan, level: number, signal?: AbortSignal ): Promise<[ MapImage, MapImage ]> {
+
+	const [ albedo, normal ] = levelUrls( plan, level );
+	const pair = loadMapPair( albedo, normal, signal );
 	// A failure is the caller's to handle when it awaits the pair (which may be later).
 	pair.catch( () => undefined );
 	return pair;
@@ -30,8 +35,8 @@ export function fetchMapLevel( plan: MapPlan, level: number, signal?: AbortSigna
 }
 
 export interface LoadSampleMapsOptions {
-	/** The smallest level's files, when the caller started fetching them before the viewer existed. */
-	first?: Promise<[ MapFile, MapFile ]>;
+	/** The smallest level (`loadMapLevel( plan, 0 )`), when the caller started loading it before the viewer existed. */
+	first?: Promise<[ MapImage, MapImage ]>;
 	signal?: AbortSignal;
 }
 
@@ -63,19 +68,14 @@ export async function loadSampleMaps(
 	// The default camera shows the full-resolution map's texels 1:1, from the first (smaller) level on.
 	if ( plan.texelMm ) viewer.setTexelSize( plan.texelMm );
 	const last = Math.max( plan.levels.albedo.length, plan.levels.normal.length ) - 1;
-	const first = await ( options.first ?? fetchMapLevel( plan, 0, signal ) );
-	// The worker starts now (its script loads while the first frame is made), so it is up when needed.
-	MipLoader.get();
-	const preview = await Promise.all( [ decodeMapFile( first[ 0 ], 'albedo map' ), decodeMapFile( first[ 1 ], 'normal map' ) ] );
-	await show( preview );
+	const first = await ( options.first ?? loadMapLevel( plan, 0, signal ) );
+	await show( first );
 	onPhase( 'preview' );
 
-	// Full resolution: the largest level's files (the same ones when there is one level), made into
-	// Gaussian mip chains by the worker. Started after the first frame, so that the worker's decoding
-	// and filtering do not compete with it for the CPU.
-	const full = last > 0 ? await fetchMapLevel( plan, last, signal ) : first;
-	const chains = await buildMipChains( full[ 0 ], full[ 1 ], plan.source === 'tile', signal );
-	await show( chains );
+	// Full resolution: the largest level's Gaussian mip chains, from the worker. Asked for after the
+	// first frame, so that the worker's filtering does not compete with it for the CPU.
+	const [ albedo, normal ] = levelUrls( plan, last );
+	await show( await buildMipChains( albedo, normal, plan.source === 'tile', signal ) );
 	onPhase( 'ready' );
 
 }
@@ -86,4 +86,4 @@ function close( image: MapImage ): void {
 
 }
 
-export { planMaps, type MapFile, type MapImage, type MapPlan, type SampleRecord };
+export { planMaps, type MapImage, type MapPlan, type SampleRecord };

@@ -2,7 +2,7 @@ import {
 	DataTexture, LinearFilter, LinearMipmapLinearFilter, NoColorSpace, RepeatWrapping, SRGBColorSpace, Texture,
 } from 'three';
 
-import { MipChain, MipLoader } from './MipLoader.js';
+import { MipChain, MipLoader, type MipFailure } from './MipLoader.js';
 import { MIP_LOD_BIAS } from './normalMips.js';
 import { decodePng, type DecodedImage } from './pngDecode.js';
 
@@ -29,10 +29,10 @@ export class MapLoadError extends Error {
 
 export type MapKind = 'albedo' | 'normal';
 
-/** A map's file as fetched: its bytes, decoded on the page and handed to the map worker. */
+/** A map's file as fetched on the page: its bytes. */
 export interface MapFile {
 	url: string;
-	blob: Blob;
+	bytes: Uint8Array;
 }
 
 /** Fetches a map's file; `what` names it in the error ("albedo map"). */
@@ -53,7 +53,8 @@ export async function fetchMapFile( url: string, what: string, signal?: AbortSig
 	if ( ! response.ok ) throw new MapLoadError( what, url, `HTTP ${ response.status }` );
 	try {
 
-		return { url, blob: await response.blob() };
+		// The bytes themselves (a Blob would be read back through the browser's blob store, twice).
+		return { url, bytes: new Uint8Array( await response.arrayBuffer() ) };
 
 	} catch ( error ) {
 
@@ -74,7 +75,7 @@ export async function fetchBitmap( url: string, what: string, signal?: AbortSign
 	const file = await fetchMapFile( url, what, signal );
 	try {
 
-		return await createImageBitmap( file.blob, { imageOrientation: 'flipY', premultiplyAlpha: 'none', colorSpaceConversion: 'none' } );
+		return await createImageBitmap( new Blob( [ file.bytes as Uint8Array<ArrayBuffer> ] ), { imageOrientation: 'flipY', premultiplyAlpha: 'none', colorSpaceConversion: 'none' } );
 
 	} catch {
 
@@ -93,11 +94,11 @@ export async function fetchBitmap( url: string, what: string, signal?: AbortSign
  */
 export async function decodeMapFile( file: MapFile, what: string ): Promise<DecodedImage | ImageBitmap> {
 
-	const png = await decodePng( new Uint8Array( await file.blob.arrayBuffer() ), { flipY: true } );
+	const png = await decodePng( file.bytes, { flipY: true } );
 	if ( png ) return png;
 	try {
 
-		return await createImageBitmap( file.blob, { imageOrientation: 'flipY', premultiplyAlpha: 'none', colorSpaceConversion: 'none' } );
+		return await createImageBitmap( new Blob( [ file.bytes as Uint8Array<ArrayBuffer> ] ), { imageOrientation: 'flipY', premultiplyAlpha: 'none', colorSpaceConversion: 'none' } );
 
 	} catch {
 
@@ -107,38 +108,79 @@ export async function decodeMapFile( file: MapFile, what: string ): Promise<Deco
 
 }
 
+/** The MapLoadError for a worker's failure with the pair `albedoUrl`, `normalUrl`; null when it is `unsupported`. */
+function workerError( error: unknown, albedoUrl: string, normalUrl: string ): Error | null {
+
+	if ( ( error as Error ).name === 'AbortError' ) return error as Error;
+	const failure = error as MipFailure;
+	if ( failure.unsupported ) return null;
+	return failure.which === 'normal'
+		? new MapLoadError( 'normal map', normalUrl, failure.error )
+		: new MapLoadError( 'albedo map', albedoUrl, failure.error );
+
+}
+
+/** Fetches and decodes both maps on the page (where the worker cannot). */
+async function onThePage( albedoUrl: string, normalUrl: string, signal?: AbortSignal ): Promise<[ MapImage, MapImage ]> {
+
+	const [ albedo, normal ] = await Promise.all( [ fetchMapFile( albedoUrl, 'albedo map', signal ), fetchMapFile( normalUrl, 'normal map', signal ) ] );
+	return Promise.all( [ decodeMapFile( albedo, 'albedo map' ), decodeMapFile( normal, 'normal map' ) ] );
+
+}
+
 /**
- * Builds the mip chains of a pair of maps (albedo and normal, drawn together) in the page's map worker
- * (normals averaged as vectors, weighted by the albedo's luminance, albedo in linear light, each level a
- * Gaussian low-pass: `normalMips.ts`; `tiles`: the maps are repeat tiles, filtered round their edges);
- * where the browser cannot do that in a worker, the maps decoded here, whose mipmaps the GPU makes.
+ * A pair of maps (albedo and normal, drawn together) as stored, for a first frame with the GPU's own
+ * mipmaps: fetched and decoded in the page's map worker (PNGs: their texels, so whether the albedo is
+ * opaque and the gloss's mean are known), which keeps them for `buildMipChains`; on the page where the
+ * worker cannot (no workers; a file that is not a PNG).
  */
-export async function buildMipChains( albedo: MapFile, normal: MapFile, tiles: boolean, signal?: AbortSignal ): Promise<[ MapImage, MapImage ]> {
+export async function loadMapPair( albedoUrl: string, normalUrl: string, signal?: AbortSignal ): Promise<[ MapImage, MapImage ]> {
 
 	const loader = MipLoader.get();
 	if ( loader ) {
 
 		try {
 
-			return await loader.load( albedo.blob, normal.blob, tiles, signal );
+			return await loader.decode( albedoUrl, normalUrl, signal );
 
 		} catch ( error ) {
 
-			if ( ( error as Error ).name === 'AbortError' ) throw error;
-			const reply = error as { error: string; which?: 'albedo' | 'normal'; unsupported?: boolean };
-			if ( ! reply.unsupported ) {
-
-				throw reply.which === 'normal'
-					? new MapLoadError( 'normal map', normal.url, reply.error )
-					: new MapLoadError( 'albedo map', albedo.url, reply.error );
-
-			}
+			const failure = workerError( error, albedoUrl, normalUrl );
+			if ( failure ) throw failure;
 
 		}
 
 	}
 
-	return Promise.all( [ decodeMapFile( albedo, 'albedo map' ), decodeMapFile( normal, 'normal map' ) ] );
+	return onThePage( albedoUrl, normalUrl, signal );
+
+}
+
+/**
+ * Builds the mip chains of a pair of maps (albedo and normal, drawn together) in the page's map worker
+ * (normals averaged as vectors, weighted by the albedo's luminance, albedo in linear light, each level a
+ * Gaussian low-pass: `normalMips.ts`; `tiles`: the maps are repeat tiles, filtered round their edges);
+ * where the browser cannot do that in a worker, the maps decoded on the page, whose mipmaps the GPU makes.
+ */
+export async function buildMipChains( albedoUrl: string, normalUrl: string, tiles: boolean, signal?: AbortSignal ): Promise<[ MapImage, MapImage ]> {
+
+	const loader = MipLoader.get();
+	if ( loader ) {
+
+		try {
+
+			return await loader.load( albedoUrl, normalUrl, tiles, signal );
+
+		} catch ( error ) {
+
+			const failure = workerError( error, albedoUrl, normalUrl );
+			if ( failure ) throw failure;
+
+		}
+
+	}
+
+	return onThePage( albedoUrl, normalUrl, signal );
 
 }
 
