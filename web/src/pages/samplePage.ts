@@ -239,7 +239,8 @@ export async function mountSamplePage( app: HTMLElement, id: string, options: Sa
 
 	} );
 	viewer.addEventListener( 'contextlost', () => fail( 'The graphics context was lost (the GPU was reset). Reload the page.' ) );
-	const hints = new GestureHints( section );
+	// The gesture hints come with the first frame: building them reads localStorage, slow the first time.
+	let hints: GestureHints | null = null;
 	const scaleBar = new ScaleBar( section, viewer );
 	viewer.afterRender = () => scaleBar.update();
 	let readout: ReturnType<typeof setInterval> | undefined;
@@ -261,7 +262,7 @@ export async function mountSamplePage( app: HTMLElement, id: string, options: Sa
 	window.addEventListener( 'pagehide', () => {
 
 		clearInterval( readout );
-		hints.dispose();
+		hints?.dispose();
 		scaleBar.dispose();
 		viewer.dispose();
 
@@ -275,8 +276,13 @@ export async function mountSamplePage( app: HTMLElement, id: string, options: Sa
 			else {
 
 				spinner.hidden = true;
-				// In a task of its own: the first frame reaches the screen before the details are built.
-				setTimeout( showDetails, 0 );
+				// In a task of its own: the first frame reaches the screen before the rest is built.
+				setTimeout( () => {
+
+					hints = new GestureHints( section );
+					showDetails();
+
+				}, 0 );
 
 			}
 

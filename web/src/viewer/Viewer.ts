@@ -179,6 +179,9 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		this.renderer.setPixelRatio( Math.min( window.devicePixelRatio || 1, options.maxPixelRatio ?? 2 ) );
 		this.canvas.addEventListener( 'webglcontextlost', this.onContextLost );
 		container.append( this.canvas );
+		// The drawing buffer at its size now, before the shaders are compiled: resizing it waits for the GPU
+		// process, which would then be busy compiling.
+		this.sizeCanvas();
 
 		this.scene.background = options.background ?? new Color( 0xe9e8e4 );
 		this.scene.add( this.modelGroup, this.lights );
@@ -724,14 +727,32 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 
 	private resize(): void {
 
-		const width = Math.max( 1, this.container.clientWidth ), height = Math.max( 1, this.container.clientHeight );
 		const wasDefault = this.isDefaultCamera();
+		const { width, height } = this.sizeCanvas();
 		this.viewHeightCss = height;
 		if ( wasDefault ) this.setCamera( null );
-		this.renderer.setSize( width, height, false );
 		this.camera.aspect = width / height;
 		this.camera.updateProjectionMatrix();
 		this.invalidate();
+
+	}
+
+	/**
+	 * Sizes the drawing buffer to the container (CSS pixels × the pixel ratio), only when that changed:
+	 * setting a canvas's size reallocates its buffer even to the same size (and the resize observer's
+	 * first call repeats the constructor's).
+	 */
+	private sizeCanvas(): { width: number; height: number } {
+
+		const width = Math.max( 1, this.container.clientWidth ), height = Math.max( 1, this.container.clientHeight );
+		const size = this.renderer.getSize( scratchSize );
+		if ( size.x !== width || size.y !== height || this.canvas.width !== Math.floor( width * this.renderer.getPixelRatio() ) ) {
+
+			this.renderer.setSize( width, height, false );
+
+		}
+
+		return { width, height };
 
 	}
 
@@ -844,5 +865,6 @@ function isSoftwareRenderer( gl: WebGL2RenderingContext ): boolean {
 }
 
 const scratchVector = new Vector3();
+const scratchSize = new Vector2();
 const scratchEdge = new Vector3();
 
