@@ -7,7 +7,10 @@ material (``/bench.html``, web/src/bench/plainScene.ts):
 
 * navigation → first rendered frame: the ``selvedge:first-frame`` performance mark (and the viewer's
   ``selvedge:full-resolution``), first visit in a fresh browser (cold HTTP, code and shader caches)
-  and a repeat visit in the same browser, several repetitions, median and range;
+  and a repeat visit in the same browser, several repetitions, median and range; with when the
+  scripts, the sample's JSON and the textures arrived (the viewer's map worker fetches its maps: the
+  page lists those fetches in ``window.selvedgeViewer.mapFiles()``, which this adds to the page's
+  resource timing);
 * frame time at a 1280 × 720 viewport with the model spinning: intervals between
   requestAnimationFrame timestamps over a window after warm-up (median, p95, fps), the renderer's
   main-thread task time per frame (CDP ``Performance.getMetrics``), the CPU of the renderer and
@@ -29,6 +32,7 @@ Usage::
     .venv/bin/python bench/viewer/run.py              # full (~4 min once the catalogue exists; +2.5 min once)
     .venv/bin/python bench/viewer/run.py --quick      # 2 repetitions, short windows (~2.5 min)
     .venv/bin/python bench/viewer/run.py --baseline-only
+    .venv/bin/python bench/viewer/run.py --quick --startup-only --no-write   # first frame only (~1 min)
     .venv/bin/python bench/viewer/run.py --from-json bench/viewer/results.json   # re-render results.md
 """
 
@@ -1042,9 +1046,12 @@ def render_markdown(results: dict) -> str:
         "repeat tile as `map` (sRGB) and `normalMap` loaded with `TextureLoader`, one directional + one ambient light, "
         "`setAnimationLoop` turning the model. Served by `selvedge serve` on loopback from the built front end.",
         "- **First frame** is the page's `selvedge:first-frame` performance mark (set right after the first "
-        "`renderer.render()` with the textures in use; for the viewer that first frame may use small map levels, "
-        "`selvedge:full-resolution` follows), relative to navigation start. The browser (`--use-angle=swiftshader`) "
-        "is launched afresh for each repetition; the pages are interleaved.",
+        "`renderer.render()` with the textures in use; the viewer's first frame draws the smallest map level with "
+        "the GPU's own mipmaps, and `selvedge:full-resolution` follows once a frame with the full-resolution Gaussian "
+        "mip chains is drawn), relative to navigation start. The viewer's maps are fetched by its map worker, whose "
+        "requests are not in the page's resource timing: the page reports them (`selvedgeViewer.mapFiles()`) and "
+        "they count as the viewer's textures. The browser (`--use-angle=swiftshader`) is launched afresh for each "
+        "repetition; the pages are interleaved.",
         "- **Frame time** is measured by a requestAnimationFrame callback the benchmark adds (timestamps into a "
         "preallocated typed array) while the page animates on its own; CPU per frame from CDP and `/proc` over the "
         "same window.",
