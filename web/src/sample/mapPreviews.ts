@@ -4,11 +4,13 @@
 // Each map is shown as a person reads it, not as the browser would draw the file: the web normal map
 // carries the gloss in its alpha (mostly low: an <img> of it is ~93 % transparent and looks blank), so
 // the normals are drawn with their RGB as stored and alpha 1; gloss and height are each drawn as their
-// own opaque greyscale image. The pixels are read exactly as stored (no premultiplied alpha, which
-// would round the normals' RGB away under a low gloss): through a WebGL texture read back where WebGL
-// is available, else a 2D canvas (exact for the opaque gloss and height files). The result is drawn
-// in a canvas and shown as an <img> of it (a PNG blob): like the albedo's, a plain image to the page.
+// own opaque greyscale image. The normals are read exactly as stored (no premultiplied alpha, which
+// would round their RGB away under a low gloss): a PNG by `pngDecode.ts`, any other file through a
+// WebGL texture read back; gloss and height (opaque files, or the alpha alone) through a 2D canvas,
+// exact for them — no GPU context for a PNG. The result is drawn in a canvas and shown as an <img> of
+// it (a PNG blob): like the albedo's, a plain image to the page.
 
+import { decodePng } from '../viewer/loading/pngDecode.js';
 import type { FileLink, SampleRecord } from '../viewer/loading/sampleMaps.js';
 import { el, formatNumber } from './dom.js';
 
@@ -26,6 +28,12 @@ const MAPS: [ MapKind, Source[], string ][] = [
 	[ 'height', [ { role: 'map/height', transform: 'grey-red' } ], 'Height (16-bit, high is light)' ],
 	[ 'gloss', [ { role: 'map/gloss', transform: 'grey-red' }, { role: 'web/normal', transform: 'grey-alpha' } ], 'Gloss (glossy is light)' ],
 ];
+
+/**
+ * The previews' canvases are kept in memory (`willReadFrequently`): one the GPU drew would go through the
+ * GPU process, which on a software renderer is drawing the 3D view.
+ */
+const CPU_CANVAS: CanvasRenderingContext2DSettings = { willReadFrequently: true };
 
 /** Longest side of a preview's pixels: the figure is ~10 rem wide; twice that covers a 2× screen. */
 const PREVIEW_PX = 256;
@@ -84,37 +92,39 @@ async function drawPreview( file: FileLink, transform: Transform ): Promise<Blob
 
 	const response = await fetch( file.url );
 	if ( ! response.ok ) throw new Error( `HTTP ${ response.status }` );
-	const blob = await response.blob();
-	// Shrink while decoding when the file is large (the record knows its size).
+	const bytes = new Uint8Array( await response.arrayBuffer() );
 	const longest = Math.max( file.width ?? 0, file.height ?? 0 );
 	const scale = longest > PREVIEW_PX ? PREVIEW_PX / longest : 1;
-	const options: ImageBitmapOptions = { premultiplyAlpha: 'none', colorSpaceConversion: 'none' };
-	if ( scale < 1 && file.width && file.height ) {
+	const pixels = await readPixels( bytes, transform, scale, file );
+	applyTransform( pixels.data, transform );
+	let canvas = canvasOf( pixels );
+	if ( Math.max( pixels.width, pixels.height ) > PREVIEW_PX ) {
 
-		options.resizeWidth = Math.max( 1, Math.round( file.width * scale ) );
-		options.resizeHeight = Math.max( 1, Math.round( file.height * scale ) );
-		options.resizeQuality = 'medium';
-
-	}
-
-	const bitmap = await createImageBitmap( blob, options );
-	try {
-
-		const pixels = readPixels( bitmap );
-		applyTransform( pixels.data, transform );
-		const canvas = document.createElement( 'canvas' );
-		canvas.width = pixels.width;
-		canvas.height = pixels.height;
-		canvas.getContext( '2d' )!.putImageData( pixels, 0, 0 );
-		// Opaque now, so the canvas's premultiplied store keeps every value.
-		return await new Promise<Blob>( ( resolve, reject ) => canvas.toBlob(
-			( blob ) => ( blob ? resolve( blob ) : reject( new Error( 'the preview could not be encoded' ) ) ), 'image/png' ) );
-
-	} finally {
-
-		bitmap.close();
+		// Decoded at full size (a PNG read here): drawn smaller, opaque now, so the canvas keeps its values.
+		const shrink = PREVIEW_PX / Math.max( pixels.width, pixels.height );
+		const small = document.createElement( 'canvas' );
+		small.width = Math.max( 1, Math.round( pixels.width * shrink ) );
+		small.height = Math.max( 1, Math.round( pixels.height * shrink ) );
+		const context = small.getContext( '2d', CPU_CANVAS )!;
+		context.imageSmoothingQuality = 'medium';
+		context.drawImage( canvas, 0, 0, small.width, small.height );
+		canvas = small;
 
 	}
+
+	return await new Promise<Blob>( ( resolve, reject ) => canvas.toBlob(
+		( blob ) => ( blob ? resolve( blob ) : reject( new Error( 'the preview could not be encoded' ) ) ), 'image/png' ) );
+
+}
+
+function canvasOf( pixels: ImageData ): HTMLCanvasElement {
+
+	const canvas = document.createElement( 'canvas' );
+	canvas.width = pixels.width;
+	canvas.height = pixels.height;
+	// Opaque pixels (after the transform): the canvas's premultiplied store keeps every value.
+	canvas.getContext( '2d', CPU_CANVAS )!.putImageData( pixels, 0, 0 );
+	return canvas;
 
 }
 
@@ -136,18 +146,49 @@ export function applyTransform( data: Uint8ClampedArray, transform: Transform ):
 
 }
 
-/** The bitmap's RGBA exactly as stored, top row first. */
-function readPixels( bitmap: ImageBitmap ): ImageData {
+/**
+ * A file's RGBA exactly as stored, top row first (already at `scale` where the browser decodes it).
+ * Where the RGB under a low alpha is what is shown (the normal map: `'opaque'`), a PNG is decoded here
+ * (`pngDecode.ts`: no premultiplication, no GPU context), any other file read through a WebGL texture;
+ * else (gloss and height from opaque files, or alpha alone) a 2D canvas is exact.
+ */
+async function readPixels( bytes: Uint8Array, transform: Transform, scale: number, file: FileLink ): Promise<ImageData> {
 
-	const { width, height } = bitmap;
-	const exact = readWithWebGL( bitmap );
-	if ( exact ) return new ImageData( exact, width, height );
-	const canvas = document.createElement( 'canvas' );
-	canvas.width = width;
-	canvas.height = height;
-	const context = canvas.getContext( '2d', { willReadFrequently: true } )!;
-	context.drawImage( bitmap, 0, 0 );
-	return context.getImageData( 0, 0, width, height );
+	if ( transform === 'opaque' ) {
+
+		const png = await decodePng( bytes );
+		if ( png ) return new ImageData( new Uint8ClampedArray( png.data.buffer as ArrayBuffer, png.data.byteOffset, png.data.length ), png.width, png.height );
+
+	}
+
+	// Shrink while decoding when the file is large (the record knows its size).
+	const options: ImageBitmapOptions = { premultiplyAlpha: 'none', colorSpaceConversion: 'none' };
+	if ( scale < 1 && file.width && file.height ) {
+
+		options.resizeWidth = Math.max( 1, Math.round( file.width * scale ) );
+		options.resizeHeight = Math.max( 1, Math.round( file.height * scale ) );
+		options.resizeQuality = 'medium';
+
+	}
+
+	const bitmap = await createImageBitmap( new Blob( [ bytes as Uint8Array<ArrayBuffer> ] ), options );
+	try {
+
+		const { width, height } = bitmap;
+		const exact = transform === 'opaque' ? readWithWebGL( bitmap ) : null;
+		if ( exact ) return new ImageData( exact, width, height );
+		const canvas = document.createElement( 'canvas' );
+		canvas.width = width;
+		canvas.height = height;
+		const context = canvas.getContext( '2d', CPU_CANVAS )!;
+		context.drawImage( bitmap, 0, 0 );
+		return context.getImageData( 0, 0, width, height );
+
+	} finally {
+
+		bitmap.close();
+
+	}
 
 }
 
@@ -156,7 +197,6 @@ function readPixels( bitmap: ImageBitmap ): ImageData {
  * (a 2D canvas stores premultiplied colour and would lose it where alpha is low). Null without WebGL.
  */
 function readWithWebGL( bitmap: ImageBitmap ): Uint8ClampedArray<ArrayBuffer> | null {
-
 	const canvas = document.createElement( 'canvas' );
 	const gl = canvas.getContext( 'webgl2' ) ?? canvas.getContext( 'webgl' );
 	if ( ! gl ) return null;
