@@ -133,10 +133,10 @@ export class MipLoader {
 
 	}
 
-	/** The two maps' mip chains. */
-	async load( albedoUrl: string, normalUrl: string, tiles: boolean, signal?: AbortSignal ): Promise<[ MipChain, MipChain ]> {
+	/** The two maps' mip chains; `release`: files `decode` read that are not needed any more (a smaller level's). */
+	async load( albedoUrl: string, normalUrl: string, tiles: boolean, signal?: AbortSignal, release: string[] = [] ): Promise<[ MipChain, MipChain ]> {
 
-		const reply = await this.request( { kind: 'chains', albedoUrl, normalUrl, tiles }, signal );
+		const reply = await this.request( { kind: 'chains', albedoUrl, normalUrl, tiles, release }, signal );
 		const { albedo, normal } = reply as { albedo: MipLevel[]; normal: MipLevel[] };
 		return [ new MipChain( albedo ), new MipChain( normal ) ];
 

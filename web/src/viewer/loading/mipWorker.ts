@@ -20,6 +20,8 @@ export interface MipRequest {
 	normalUrl?: string;
 	/** The maps are repeat tiles: their levels are filtered round their edges (else clamped at them). */
 	tiles?: boolean;
+	/** 'chains': files a 'decode' read that are no longer needed (a smaller level of the same maps). */
+	release?: string[];
 }
 
 /** When a file the worker fetched was requested and its last byte received (ms since the epoch), and its size. */
@@ -171,6 +173,7 @@ async function decode( request: MipRequest, signal: AbortSignal ): Promise<MipRe
 async function chains( request: MipRequest, signal: AbortSignal ): Promise<MipReply> {
 
 	const { id, albedoUrl = '', normalUrl = '', tiles = true } = request;
+	for ( const url of request.release ?? [] ) kept.delete( url );
 	const [ albedo, normal ] = await Promise.all( [ takeTexels( albedoUrl, signal ), takeTexels( normalUrl, signal ) ] );
 	if ( 'error' in albedo ) return { id, which: 'albedo', ...albedo };
 	if ( 'error' in normal ) return { id, which: 'normal', ...normal };

@@ -75,7 +75,8 @@ export async function loadSampleMaps(
 	// Full resolution: the largest level's Gaussian mip chains, from the worker. Asked for after the
 	// first frame, so that the worker's filtering does not compete with it for the CPU.
 	const [ albedo, normal ] = levelUrls( plan, last );
-	await show( await buildMipChains( albedo, normal, plan.source === 'tile', signal ) );
+	const smallest = levelUrls( plan, 0 ).filter( ( url ) => url !== albedo && url !== normal );
+	await show( await buildMipChains( albedo, normal, plan.source === 'tile', signal, smallest ) );
 	onPhase( 'ready' );
 
 }

@@ -161,15 +161,18 @@ export async function loadMapPair( albedoUrl: string, normalUrl: string, signal?
  * (normals averaged as vectors, weighted by the albedo's luminance, albedo in linear light, each level a
  * Gaussian low-pass: `normalMips.ts`; `tiles`: the maps are repeat tiles, filtered round their edges);
  * where the browser cannot do that in a worker, the maps decoded on the page, whose mipmaps the GPU makes.
+ * `release`: the files `loadMapPair` had the worker read that are not these (a smaller level's), which it drops.
  */
-export async function buildMipChains( albedoUrl: string, normalUrl: string, tiles: boolean, signal?: AbortSignal ): Promise<[ MapImage, MapImage ]> {
+export async function buildMipChains(
+	albedoUrl: string, normalUrl: string, tiles: boolean, signal?: AbortSignal, release: string[] = [],
+): Promise<[ MapImage, MapImage ]> {
 
 	const loader = MipLoader.get();
 	if ( loader ) {
 
 		try {
 
-			return await loader.load( albedoUrl, normalUrl, tiles, signal );
+			return await loader.load( albedoUrl, normalUrl, tiles, signal, release );
 
 		} catch ( error ) {
 
