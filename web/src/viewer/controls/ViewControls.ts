@@ -1,14 +1,19 @@
-import { EventDispatcher, MathUtils, type PerspectiveCamera } from 'three';
+import { EventDispatcher, type PerspectiveCamera } from 'three';
 
 import type { SpinTarget } from '../state/ViewState.js';
-import { orbitCamera, zoomDistance } from './cameraOrbit.js';
+import { CHANGE_EVENT, type ViewControlsEventMap } from './controlEvents.js';
+import type { ControlHost } from './ControlSettings.js';
 import { describeGestures } from './gestures.js';
-import { Inertia } from './Inertia.js';
-import { clampLightSlant, FRONT_MAX_SLANT, moveLightToPointer } from './lightArcball.js';
-import { moveLightByDrag } from './lightDirection.js';
-import { rotateModelByDrag, spinModel } from './modelRotation.js';
+import { Glide } from './Glide.js';
+import { keyCommand, wheelZoomTarget, type KeyCommand } from './inputBindings.js';
+import { FRONT_MAX_SLANT } from './lightArcball.js';
+import { LightDrag } from './LightDrag.js';
+import { PointerGestures } from './PointerGestures.js';
 import type { ControlTarget, Pose } from './Pose.js';
+import { movePose, spinPose } from './poseMoves.js';
+import { wheelPixels, zoomPose, zoomTargetFor } from './zoom.js';
 
+export type { ViewControlsEventMap } from './controlEvents.js';
 export type { ControlTarget, LightPose, Pose } from './Pose.js';
 
 export interface ViewControlsOptions {
@@ -50,68 +55,37 @@ export interface ViewControlsOptions {
 	maxLightSlant?: number;
 }
 
-export interface ViewControlsEventMap {
-	/** The pose changed (or, from the keyboard, the target or spin). */
-	change: {};
-	/** A drag or touch gesture started. */
-	start: {};
-	/** It ended (every pointer lifted). */
-	end: {};
-}
-
-/** Degrees per arrow-key press, and with Shift. */
-const KEY_STEP = 5;
-const KEY_STEP_FINE = 1;
-/** Natural log of the distance factor per zoom key press (≈ 10 %). */
-const KEY_ZOOM = 0.1;
-/** Wheel deltas in lines or pages, in pixels. */
-const LINE_PIXELS = 16;
-const PAGE_PIXELS = 800;
-
-const BUTTON_PRIMARY = 0, BUTTON_MIDDLE = 1, BUTTON_SECONDARY = 2;
-
 /** Slots of the frame clock: the step being applied (s) and the last frame timestamp (ms, −1: none). */
 const DELTA = 0, LAST_FRAME = 1;
-
-/**
- * - 'drag': one pointer moves `_dragTarget`;
- * - 'pinch': two touches zoom and orbit the camera;
- * - 'hold': touches remain after a pinch and are ignored until all lift (the fingers of a pinch
- *   rarely lift together, and the last one would otherwise jerk the model).
- */
-type Gesture = 'none' | 'drag' | 'pinch' | 'hold';
-
-const _changeEvent = { type: 'change' } as const;
-const _startEvent = { type: 'start' } as const;
-const _endEvent = { type: 'end' } as const;
 
 /**
  * Mouse, pen, touch and keyboard input for the viewer, moving the model, the camera and the light
  * independently by changing a `Pose` in place.
  *
- * Pointer:
+ * Pointer (`PointerGestures`):
  * - primary button drag (one finger on touch): moves `target`, or the light when it starts on the
  *   light's marker (`hitLight`);
  * - secondary button or Shift + drag: orbits the camera; middle button or Alt/Ctrl + drag: moves
  *   the light;
- * - wheel: zooms the camera (Alt/Ctrl + wheel: the light's distance), exponentially;
+ * - wheel: zooms the camera (Alt/Ctrl + wheel: the light's distance), exponentially (`zoom.ts`);
  * - two fingers: pinch zooms the camera (the light when `target` is 'light'), their common motion
  *   orbits the camera.
  *
  * The model turns as a trackball in camera space (its near side follows the pointer whatever the
- * orbit), the camera orbits like three's OrbitControls (the scene appears to turn with the pointer).
- * A pointer drag of the light, with `lightRadius`, puts it under the pointer on its hemisphere
- * (arcball: on the rim outside its outline) and it stays where it is let go; keys turn it as the
- * model would. Its slant never exceeds `maxLightSlant`. The gestures are listed for people in
- * `gestures.ts` (the element's aria-label comes from there).
+ * orbit), the camera orbits like three's OrbitControls (the scene appears to turn with the pointer)
+ * (`movePose`). A pointer drag of the light, with `lightRadius`, puts it under the pointer on its
+ * hemisphere (arcball: on the rim outside its outline, `LightDrag`) and it stays where it is let go;
+ * keys turn it as the model would. Its slant never exceeds `maxLightSlant`. Which input does what is
+ * in `inputBindings.ts`; the gestures are listed for people in `gestures.ts` (the element's
+ * aria-label comes from there).
  *
- * Keyboard, when the element has focus: arrows move the target 5° a press (Shift: 1°), as a drag
- * that way would; + / − or PageUp / PageDown zoom (the light's distance when the target is the
- * light); M, C, L choose the target; space toggles spinning the target; Escape stops a glide.
+ * Keyboard, when the element has focus (`keyCommand`): arrows move the target 5° a press (Shift: 1°),
+ * as a drag that way would; + / − or PageUp / PageDown zoom (the light's distance when the target is
+ * the light); M, C, L choose the target; space toggles spinning the target; Escape stops a glide.
  *
- * After a drag the motion glides to a halt with `inertia` (`Inertia`), and `spin` auto-rotates;
- * both advance in `update()`, which the render loop calls every frame. A drag pauses the spin of
- * what it moves.
+ * After a drag the motion glides to a halt with `inertia` (`Glide`), and `spin` auto-rotates; both
+ * advance in `update()`, which the render loop calls every frame. A drag pauses the spin of what it
+ * moves.
  *
  * While attached the element gets `touch-action: none` (the page must not pan or zoom under a
  * gesture), and a tabindex, role and aria-label when it has none, so it can take keyboard focus and
@@ -119,7 +93,7 @@ const _endEvent = { type: 'end' } as const;
  *
  * Option fields are public and may be changed at any time.
  */
-export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
+export class ViewControls extends EventDispatcher<ViewControlsEventMap> implements ControlHost {
 
 	readonly isViewControls = true;
 
@@ -144,20 +118,9 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 	/** False: user input is ignored (a drag in progress is ended); `update()` still spins and glides. */
 	enabled = true;
 
-	private readonly _glide: Inertia;
+	private readonly _glide: Glide;
+	private readonly _gestures: PointerGestures;
 	private readonly _clock = new Float64Array( [ 0, - 1 ] );
-	private _glideTarget: ControlTarget = 'model';
-
-	private _gesture: Gesture = 'none';
-	private _dragTarget: ControlTarget = 'model';
-	private _pointerType = '';
-	// Up to two pointers of the current gesture (-1: free slot) and where each was last.
-	private readonly _pointerIds = [ - 1, - 1 ];
-	private readonly _pointerX = [ 0, 0 ];
-	private readonly _pointerY = [ 0, 0 ];
-	private _pinchSpan = 1;
-	/** The current drag puts the light under the pointer (no glide after it: it stays where let go). */
-	private _lightToPointer = false;
 
 	// What the constructor changed on the element, to restore on dispose.
 	private readonly _previousTouchAction: string;
@@ -200,7 +163,7 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 		this.hitLight = hitLight;
 		this.lightRadius = lightRadius;
 		this.maxLightSlant = maxLightSlant;
-		this._glide = new Inertia( { damping } );
+		this._glide = new Glide( { damping } );
 
 		this._previousTouchAction = element.style.touchAction;
 		element.style.touchAction = 'none';
@@ -208,11 +171,7 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 		this._addAttribute( 'role', 'application' );
 		this._addAttribute( 'aria-label', describeGestures() );
 
-		element.addEventListener( 'pointerdown', this._onPointerDown );
-		element.addEventListener( 'pointermove', this._onPointerMove );
-		element.addEventListener( 'pointerup', this._onPointerUp );
-		element.addEventListener( 'pointercancel', this._onPointerUp );
-		element.addEventListener( 'lostpointercapture', this._onPointerUp );
+		this._gestures = new PointerGestures( this, this._glide, new LightDrag( this ) );
 		element.addEventListener( 'wheel', this._onWheel, { passive: false } );
 		element.addEventListener( 'contextmenu', this._onContextMenu );
 		element.addEventListener( 'keydown', this._onKeyDown );
@@ -235,7 +194,7 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 	/** True during a drag or touch gesture. */
 	get dragging(): boolean {
 
-		return this._gesture !== 'none';
+		return this._gestures.dragging;
 
 	}
 
@@ -289,26 +248,15 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 
 		if ( this._glide.active ) {
 
-			if ( ! this.inertia ) {
-
-				this._glide.stop();
-
-			} else if ( this._glide.step( deltaSeconds ) ) {
-
-				this._moveBy( this._glideTarget, this._glide.stepX, this._glide.stepY );
-				changed = true;
-
-			}
+			if ( ! this.inertia ) this._glide.stop();
+			else changed = this._glide.advance( deltaSeconds, this.pose, this.camera, this.maxLightSlant );
 
 		}
 
 		const spin = this.spin;
-		if ( spin !== 'none' && this.spinSpeed !== 0 && ! this._isMoving( spin ) ) {
+		if ( spin !== 'none' && this.spinSpeed !== 0 && ! this._gestures.isMoving( spin ) ) {
 
-			const degrees = this.spinSpeed * deltaSeconds;
-			if ( spin === 'model' ) spinModel( this.pose.rotation, degrees );
-			else if ( spin === 'camera' ) orbitCamera( this.pose.camera, degrees, 0 );
-			else this.pose.light.tilt = MathUtils.euclideanModulo( this.pose.light.tilt + degrees, 360 );
+			spinPose( this.pose, spin, this.spinSpeed * deltaSeconds );
 			changed = true;
 
 		}
@@ -331,11 +279,6 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 	dispose(): void {
 
 		const element = this.element;
-		element.removeEventListener( 'pointerdown', this._onPointerDown );
-		element.removeEventListener( 'pointermove', this._onPointerMove );
-		element.removeEventListener( 'pointerup', this._onPointerUp );
-		element.removeEventListener( 'pointercancel', this._onPointerUp );
-		element.removeEventListener( 'lostpointercapture', this._onPointerUp );
 		element.removeEventListener( 'wheel', this._onWheel );
 		element.removeEventListener( 'contextmenu', this._onContextMenu );
 		element.removeEventListener( 'keydown', this._onKeyDown );
@@ -343,307 +286,7 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 		this._addedAttributes.length = 0;
 		element.style.touchAction = this._previousTouchAction;
 		this._glide.stop();
-		const id0 = this._pointerIds[ 0 ], id1 = this._pointerIds[ 1 ];
-		this._pointerIds[ 0 ] = this._pointerIds[ 1 ] = - 1;
-		this._gesture = 'none';
-		this._releaseCapture( id0 );
-		this._releaseCapture( id1 );
-
-	}
-
-	// Moving things ----------------------------------------------------------------------------
-
-	/** Moves `target` as a screen drag of (dx right, dy up) degrees would. */
-	private _moveBy( target: ControlTarget, dxDeg: number, dyDeg: number ): void {
-
-		const pose = this.pose;
-		if ( target === 'model' ) rotateModelByDrag( pose.rotation, dxDeg, dyDeg, this.camera );
-		else if ( target === 'camera' ) orbitCamera( pose.camera, - dxDeg, - dyDeg );
-		else {
-
-			moveLightByDrag( pose.light, dxDeg, dyDeg, this.camera );
-			clampLightSlant( pose.light, this.maxLightSlant );
-
-		}
-
-	}
-
-	/** Puts the light under the pointer at client (x, y). */
-	private _lightToPointerAt( clientX: number, clientY: number ): void {
-
-		const rect = this.element.getBoundingClientRect();
-		if ( ! ( rect.width > 0 && rect.height > 0 ) || this.lightRadius === null ) return;
-		const ndcX = 2 * ( clientX - rect.left ) / rect.width - 1;
-		const ndcY = 1 - 2 * ( clientY - rect.top ) / rect.height;
-		moveLightToPointer( this.pose.light, ndcX, ndcY, this.camera, this.lightRadius(), this.maxLightSlant );
-
-	}
-
-	/** Zooms the camera, or the light's distance. */
-	private _zoom( light: boolean, logScale: number ): void {
-
-		if ( light ) {
-
-			const l = this.pose.light;
-			l.distance = zoomDistance( l.distance, logScale, this.minLightDistance, this.maxLightDistance );
-
-		} else {
-
-			const c = this.pose.camera;
-			c.distance = zoomDistance( c.distance, logScale, this.minDistance, this.maxDistance );
-
-		}
-
-	}
-
-	/** Whether a gesture is moving `what` now (its spin then pauses). */
-	private _isMoving( what: SpinTarget ): boolean {
-
-		if ( this._gesture === 'drag' ) return this._dragTarget === what;
-		if ( this._gesture === 'pinch' ) return what === 'camera';
-		return false;
-
-	}
-
-	// Pointer ----------------------------------------------------------------------------------
-
-	private readonly _onPointerDown = ( event: PointerEvent ): void => {
-
-		if ( ! this.enabled ) return;
-		const isTouch = event.pointerType === 'touch';
-
-		if ( this._gesture === 'none' ) {
-
-			const target = this._dragTargetFor( event );
-			if ( target === null ) return;
-			this._pointerType = event.pointerType;
-			this._setPointer( 0, event );
-			this._startDrag( target, event.timeStamp );
-			this.dispatchEvent( _startEvent );
-			if ( this._lightToPointer ) {
-
-				// The light goes under the pointer at once (a press on its sphere moves it by at most the
-				// sphere's size; a middle or Alt press elsewhere puts it there).
-				this._lightToPointerAt( event.clientX, event.clientY );
-				this.dispatchEvent( _changeEvent );
-
-			}
-
-		} else if ( isTouch && this._pointerType === 'touch' && ( this._gesture === 'drag' || this._gesture === 'hold' ) && this._pointerIds[ 1 ] === - 1 ) {
-
-			// A second finger: the one-finger drag (if any) becomes a pinch, without a glide.
-			this._setPointer( 1, event );
-			this._startPinch( event.timeStamp );
-
-		} else {
-
-			// A third finger, or another device during a drag: not part of this gesture.
-			return;
-
-		}
-
-		try {
-
-			this.element.setPointerCapture( event.pointerId );
-
-		} catch {
-
-			// The pointer may already be gone (a fast tap); the gesture then ends on pointerup anyway.
-
-		}
-
-		// No text selection or middle-button autoscroll; that also keeps the element from taking
-		// focus on its own, so give it focus for the keyboard.
-		event.preventDefault();
-		if ( this.element.ownerDocument?.activeElement !== this.element ) this.element.focus?.( { preventScroll: true } );
-
-	};
-
-	private readonly _onPointerMove = ( event: PointerEvent ): void => {
-
-		const slot = this._slotOf( event.pointerId );
-		if ( slot === - 1 ) return;
-		if ( ! this.enabled ) {
-
-			this._endGesture( false, event.timeStamp );
-			return;
-
-		}
-
-		const dx = event.clientX - this._pointerX[ slot ], dy = event.clientY - this._pointerY[ slot ];
-		if ( dx === 0 && dy === 0 ) return;
-
-		if ( this._gesture === 'drag' && this._lightToPointer ) {
-
-			this._pointerX[ slot ] = event.clientX;
-			this._pointerY[ slot ] = event.clientY;
-			this._lightToPointerAt( event.clientX, event.clientY );
-			this.dispatchEvent( _changeEvent );
-
-		} else if ( this._gesture === 'drag' ) {
-
-			this._pointerX[ slot ] = event.clientX;
-			this._pointerY[ slot ] = event.clientY;
-			// Pixels down the screen are degrees down: dy up is − the pixel delta.
-			const dxDeg = dx * this.rotateSpeed, dyDeg = - dy * this.rotateSpeed;
-			this._moveBy( this._dragTarget, dxDeg, dyDeg );
-			this._glide.track( dxDeg, dyDeg, event.timeStamp );
-			this.dispatchEvent( _changeEvent );
-
-		} else if ( this._gesture === 'pinch' ) {
-
-			// The midpoint moves by half this finger's motion; the span changes with it.
-			this._pointerX[ slot ] = event.clientX;
-			this._pointerY[ slot ] = event.clientY;
-			const dxDeg = 0.5 * dx * this.rotateSpeed, dyDeg = - 0.5 * dy * this.rotateSpeed;
-			this._moveBy( 'camera', dxDeg, dyDeg );
-			this._glide.track( dxDeg, dyDeg, event.timeStamp );
-			const span = this._span();
-			// Fingers apart (span grows): closer, so the log factor is −log( span / previous ).
-			if ( span > 0 && this._pinchSpan > 0 ) this._zoom( this.target === 'light', Math.log( this._pinchSpan / span ) );
-			this._pinchSpan = span;
-			this.dispatchEvent( _changeEvent );
-
-		} else {
-
-			this._pointerX[ slot ] = event.clientX;
-			this._pointerY[ slot ] = event.clientY;
-
-		}
-
-	};
-
-	private readonly _onPointerUp = ( event: PointerEvent ): void => {
-
-		const slot = this._slotOf( event.pointerId );
-		if ( slot === - 1 ) return;
-		const released = event.type === 'pointerup';
-
-		if ( this._gesture === 'pinch' ) {
-
-			// One finger of two lifts: the camera orbit may glide; ignore the other finger from now.
-			this._pointerIds[ slot ] = - 1;
-			if ( slot === 0 ) this._copySlot( 1, 0 );
-			this._gesture = 'hold';
-			this._release( released, event.timeStamp );
-
-		} else {
-
-			this._endGesture( released, event.timeStamp );
-
-		}
-
-		this._releaseCapture( event.pointerId );
-
-	};
-
-	/** Which drag a pointerdown starts, or null for a button this doesn't use. */
-	private _dragTargetFor( event: PointerEvent ): ControlTarget | null {
-
-		if ( event.pointerType !== 'touch' ) {
-
-			if ( event.button === BUTTON_SECONDARY ) return 'camera';
-			if ( event.button === BUTTON_MIDDLE ) return 'light';
-			if ( event.button !== BUTTON_PRIMARY ) return null;
-			if ( event.shiftKey ) return 'camera';
-			if ( event.altKey || event.ctrlKey ) return 'light';
-
-		}
-
-		if ( this.hitLight !== null ) {
-
-			const rect = this.element.getBoundingClientRect();
-			if ( rect.width > 0 && rect.height > 0 ) {
-
-				const ndcX = 2 * ( event.clientX - rect.left ) / rect.width - 1;
-				const ndcY = 1 - 2 * ( event.clientY - rect.top ) / rect.height;
-				if ( this.hitLight( ndcX, ndcY ) ) return 'light';
-
-			}
-
-		}
-
-		return this.target;
-
-	}
-
-	private _startDrag( target: ControlTarget, timeMs: number ): void {
-
-		this._gesture = 'drag';
-		this._dragTarget = target;
-		this._lightToPointer = target === 'light' && this.lightRadius !== null;
-		this._glideTarget = target;
-		this._glide.begin( timeMs );
-
-	}
-
-	private _startPinch( timeMs: number ): void {
-
-		this._gesture = 'pinch';
-		this._lightToPointer = false;
-		this._glideTarget = 'camera';
-		this._glide.begin( timeMs );
-		this._pinchSpan = this._span();
-
-	}
-
-	/** The gesture's drag ended: glide (a real release with inertia on) or stop. */
-	private _release( released: boolean, timeMs: number ): void {
-
-		if ( released && this.inertia && ! ( this._gesture === 'drag' && this._lightToPointer ) ) this._glide.release( timeMs );
-		else this._glide.stop();
-
-	}
-
-	private _endGesture( released: boolean, timeMs: number ): void {
-
-		if ( this._gesture === 'drag' ) this._release( released, timeMs );
-		// Forget the pointers before releasing their capture, so its lostpointercapture finds nothing to end.
-		const id0 = this._pointerIds[ 0 ], id1 = this._pointerIds[ 1 ];
-		this._pointerIds[ 0 ] = this._pointerIds[ 1 ] = - 1;
-		this._gesture = 'none';
-		this._releaseCapture( id0 );
-		this._releaseCapture( id1 );
-		this.dispatchEvent( _endEvent );
-
-	}
-
-	private _releaseCapture( pointerId: number ): void {
-
-		if ( pointerId !== - 1 && this.element.hasPointerCapture?.( pointerId ) ) this.element.releasePointerCapture( pointerId );
-
-	}
-
-	private _setPointer( slot: number, event: PointerEvent ): void {
-
-		this._pointerIds[ slot ] = event.pointerId;
-		this._pointerX[ slot ] = event.clientX;
-		this._pointerY[ slot ] = event.clientY;
-
-	}
-
-	private _copySlot( from: number, to: number ): void {
-
-		this._pointerIds[ to ] = this._pointerIds[ from ];
-		this._pointerX[ to ] = this._pointerX[ from ];
-		this._pointerY[ to ] = this._pointerY[ from ];
-		this._pointerIds[ from ] = - 1;
-
-	}
-
-	private _slotOf( pointerId: number ): number {
-
-		if ( this._gesture === 'none' ) return - 1;
-		if ( this._pointerIds[ 0 ] === pointerId ) return 0;
-		if ( this._pointerIds[ 1 ] === pointerId ) return 1;
-		return - 1;
-
-	}
-
-	/** Distance between the two touches, pixels. */
-	private _span(): number {
-
-		return Math.hypot( this._pointerX[ 1 ] - this._pointerX[ 0 ], this._pointerY[ 1 ] - this._pointerY[ 0 ] );
+		this._gestures.dispose();
 
 	}
 
@@ -653,11 +296,11 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 
 		if ( ! this.enabled ) return;
 		event.preventDefault();
-		const pixels = event.deltaY * ( event.deltaMode === 1 ? LINE_PIXELS : event.deltaMode === 2 ? PAGE_PIXELS : 1 );
+		const pixels = wheelPixels( event.deltaY, event.deltaMode );
 		if ( pixels === 0 ) return;
 		// Wheel down (positive) moves away, as in three's OrbitControls.
-		this._zoom( event.altKey || event.ctrlKey, pixels * this.zoomSpeed );
-		this.dispatchEvent( _changeEvent );
+		zoomPose( this.pose, wheelZoomTarget( event ), pixels * this.zoomSpeed, this );
+		this.dispatchEvent( CHANGE_EVENT );
 
 	};
 
@@ -670,42 +313,33 @@ export class ViewControls extends EventDispatcher<ViewControlsEventMap> {
 
 	private readonly _onKeyDown = ( event: KeyboardEvent ): void => {
 
-		// Leave browser and system shortcuts (Ctrl/Cmd/Alt + key) and text composition alone.
-		if ( ! this.enabled || event.ctrlKey || event.metaKey || event.altKey || event.isComposing ) return;
+		if ( ! this.enabled ) return;
+		const command = keyCommand( event );
+		if ( command === null || ! this._run( command ) ) return;
+		event.preventDefault();
+		// Stopping a glide changes nothing of the pose.
+		if ( command.action !== 'stop' ) this.dispatchEvent( CHANGE_EVENT );
 
-		const step = event.shiftKey ? KEY_STEP_FINE : KEY_STEP;
+	};
 
-		switch ( event.key ) {
+	/** Carries out a key's command; false when it had nothing to do. */
+	private _run( command: KeyCommand ): boolean {
 
-			case 'ArrowLeft': this._moveBy( this.target, - step, 0 ); break;
-			case 'ArrowRight': this._moveBy( this.target, step, 0 ); break;
-			case 'ArrowUp': this._moveBy( this.target, 0, step ); break;
-			case 'ArrowDown': this._moveBy( this.target, 0, - step ); break;
+		switch ( command.action ) {
 
-			case '+': case '=': case 'PageUp': this._zoom( this.target === 'light', - KEY_ZOOM ); break;
-			case '-': case '_': case 'PageDown': this._zoom( this.target === 'light', KEY_ZOOM ); break;
-
-			case 'm': case 'M': this.target = 'model'; break;
-			case 'c': case 'C': this.target = 'camera'; break;
-			case 'l': case 'L': this.target = 'light'; break;
-
-			case ' ': this.spin = this.spin === this.target ? 'none' : this.target; break;
-
-			case 'Escape':
+			case 'move': movePose( this.pose, this.target, command.dx, command.dy, this.camera, this.maxLightSlant ); return true;
+			case 'zoom': zoomPose( this.pose, zoomTargetFor( this.target ), command.logScale, this ); return true;
+			case 'target': this.target = command.target; return true;
+			case 'spin': this.spin = this.spin === this.target ? 'none' : this.target; return true;
+			case 'stop':
 				// Only when there is something to stop, so Escape still closes an enclosing dialog.
-				if ( ! this._glide.active ) return;
+				if ( ! this._glide.active ) return false;
 				this._glide.stop();
-				event.preventDefault();
-				return;
-
-			default: return;
+				return true;
 
 		}
 
-		event.preventDefault();
-		this.dispatchEvent( _changeEvent );
-
-	};
+	}
 
 	private _addAttribute( name: string, value: string ): void {
 
