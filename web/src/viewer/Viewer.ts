@@ -9,6 +9,7 @@ import { clampLightSlant } from './controls/lightArcball.js';
 import { FrameStats } from './FrameStats.js';
 import { framingDistance, mmPerCssPixel, oneToOneDistance, zoomLimits } from './framing.js';
 import { LightRig } from './lights/LightRig.js';
+import { hitsMarker } from './lights/markerPicking.js';
 import { createCatalogueModel, type CatalogueModel, type ModelName } from './models/catalogueModels.js';
 import { Flex } from './models/Flex.js';
 import { ClassicMaterial } from './shading/ClassicMaterial.js';
@@ -16,6 +17,7 @@ import { ClothMaterial } from './shading/ClothMaterial.js';
 import { textureMeanAlpha, resolveShading, type ShadingFit, type ShadingParams } from './shading/fittedMaterial.js';
 import { lodBiasOf } from './shading/mapLodBias.js';
 import { NormalsMaterial } from './shading/NormalsMaterial.js';
+import { PoseSnapshot } from './PoseSnapshot.js';
 import { maxSlantFor } from './state/backLighting.js';
 import { defaultViewState, type CameraPose, type ViewState } from './state/ViewState.js';
 
@@ -132,8 +134,8 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 	private needsRender = true;
 	/** The camera pose last placed (azimuth, elevation, distance); NaN: never. */
 	private readonly placed = new Float64Array( [ NaN, NaN, NaN ] );
-	/** The pose last drawn: rotation xyzw, camera azimuth/elevation/distance, light tilt/slant/distance. */
-	private readonly drawnPose = new Float64Array( 10 ).fill( NaN );
+	/** The pose last drawn. */
+	private readonly drawnPose = new PoseSnapshot();
 	/** The light rig must be recomputed (its settings changed). */
 	private lightsDirty = true;
 	private readonly clock = new Float64Array( [ - 1 ] );
@@ -194,7 +196,7 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 			light: { tilt: this.state.tilt, slant: this.state.slant, distance: this.state.lightDistance },
 		};
 		this.controls = new ViewControls( this.canvas, this.camera, this.pose, {
-			hitLight: ( x: number, y: number ) => this.hitsLight( x, y ),
+			hitLight: ( x: number, y: number ) => hitsMarker( this.lights.marker, this.camera, x, y ),
 			lightRadius: () => this.lightSphereRadius(),
 			maxLightSlant: maxSlantFor( options.backLighting ?? false ),
 		} );
@@ -495,7 +497,8 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 
 		}
 
-		if ( ! moved && ! flexing && ! this.needsRender && ! this.poseChangedElsewhere() ) return;
+		// A pose unlike the one drawn: another viewer sharing it moved it.
+		if ( ! moved && ! flexing && ! this.needsRender && ! this.drawnPose.differs( this.pose ) ) return;
 		if ( ! this.mapsShown ) return; // nothing to show yet: keep the spinner, not an untextured model
 		this.needsRender = false;
 
@@ -521,23 +524,10 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 
 	};
 
-	/** Whether the pose differs from the one last drawn (another viewer sharing it moved it). */
-	private poseChangedElsewhere(): boolean {
-
-		const { camera, rotation, light } = this.pose, drawn = this.drawnPose;
-		return drawn[ 0 ] !== rotation.x || drawn[ 1 ] !== rotation.y || drawn[ 2 ] !== rotation.z || drawn[ 3 ] !== rotation.w ||
-			drawn[ 4 ] !== camera.azimuth || drawn[ 5 ] !== camera.elevation || drawn[ 6 ] !== camera.distance ||
-			drawn[ 7 ] !== light.tilt || drawn[ 8 ] !== light.slant || drawn[ 9 ] !== light.distance;
-
-	}
-
 	private applyPose(): void {
 
 		const { camera, rotation, light } = this.pose;
-		const drawn = this.drawnPose;
-		drawn[ 0 ] = rotation.x; drawn[ 1 ] = rotation.y; drawn[ 2 ] = rotation.z; drawn[ 3 ] = rotation.w;
-		drawn[ 4 ] = camera.azimuth; drawn[ 5 ] = camera.elevation; drawn[ 6 ] = camera.distance;
-		drawn[ 7 ] = light.tilt; drawn[ 8 ] = light.slant; drawn[ 9 ] = light.distance;
+		this.drawnPose.record( this.pose );
 		this.modelGroup.quaternion.copy( rotation );
 
 		// Camera and light are recomputed only when they moved (a spinning model moves neither).
@@ -665,17 +655,6 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 
 	}
 
-	/** Whether normalised device coordinates (x, y) fall on the light's marker sphere. */
-	private hitsLight( x: number, y: number ): boolean {
-
-		if ( ! this.lights.marker.visible ) return false;
-		const centre = scratchVector.copy( this.lights.marker.position ).project( this.camera );
-		const edge = scratchEdge.copy( this.lights.marker.position ).addScaledVector( this.camera.up, 9 * this.lights.marker.scale.x ).project( this.camera );
-		const radius = Math.max( Math.hypot( edge.x - centre.x, edge.y - centre.y ), 0.04 ); // a finger-sized minimum
-		return centre.z < 1 && Math.hypot( x - centre.x, y - centre.y ) <= 1.5 * radius;
-
-	}
-
 	// ------------------------------------------------------------------ housekeeping
 
 	private resize(): void {
@@ -766,5 +745,4 @@ function isSoftwareRenderer( gl: WebGL2RenderingContext ): boolean {
 }
 
 const scratchVector = new Vector3();
-const scratchEdge = new Vector3();
 
