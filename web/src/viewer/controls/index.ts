@@ -1,6 +1,13 @@
 export { ViewControls, type ViewControlsOptions, type ViewControlsEventMap } from './ViewControls.js';
+export type { ControlHost, ControlSettings } from './ControlSettings.js';
+export { PointerGestures } from './PointerGestures.js';
+export { LightDrag } from './LightDrag.js';
+export { Glide } from './Glide.js';
 export { Inertia, type InertiaOptions } from './Inertia.js';
 export type { ControlTarget, LightPose, Pose } from './Pose.js';
+export { keyCommand, pointerDragTarget, wheelZoomTarget, KEY_STEP, KEY_STEP_FINE, KEY_ZOOM, type KeyCommand } from './inputBindings.js';
+export { movePose, spinPose } from './poseMoves.js';
+export { zoomPose, zoomTargetFor, wheelPixels, LINE_PIXELS, PAGE_PIXELS, type ZoomLimits, type ZoomTarget } from './zoom.js';
 export { cameraPosition, placeCamera, orbitCamera, zoomDistance, MAX_ELEVATION } from './cameraOrbit.js';
 export { rotateModelByDrag, spinModel } from './modelRotation.js';
 export { lightDirectionFromTiltSlant, tiltSlantFromDirection, moveLightByDrag } from './lightDirection.js';
