@@ -63,5 +63,8 @@ export default defineConfig( {
 		environment: 'node',
 		// Relative to this folder (web/): web/tests/unit/**/*.test.ts.
 		include: [ 'tests/unit/**/*.test.ts' ],
+		// A guard against a hang, not a speed check: on a shared 2-core machine the geometry tests
+		// (the dress form's 130 patches, flexed three times) took up to 12 s against Vitest's 5 s default.
+		testTimeout: 60_000,
 	},
 } );
