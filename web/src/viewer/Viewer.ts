@@ -1,5 +1,5 @@
 import {
-	BufferAttribute, BufferGeometry, Color, DataTexture, DoubleSide, EventDispatcher, FrontSide, Group, Mesh, NoColorSpace, PerspectiveCamera, Quaternion, Scene,
+	Color, DataTexture, DoubleSide, EventDispatcher, FrontSide, Group, Mesh, NoColorSpace, PerspectiveCamera, Quaternion, Scene,
 	SRGBColorSpace, Texture, Vector2, Vector3, WebGLRenderer,
 } from 'three';
 
@@ -7,8 +7,10 @@ import { placeCamera } from './controls/cameraOrbit.js';
 import { ViewControls, type Pose } from './controls/ViewControls.js';
 import { clampLightSlant } from './controls/lightArcball.js';
 import { FrameStats } from './FrameStats.js';
+import { standInGeometry } from './geometry/standInGeometry.js';
 import { framingDistance, mmPerCssPixel, oneToOneDistance, zoomLimits } from './framing.js';
 import { LightRig } from './lights/LightRig.js';
+import { mapInfo, type MapInfo } from './loading/mapInfo.js';
 import { hitsMarker } from './lights/markerPicking.js';
 import { createCatalogueModel, isClosedModel, type CatalogueModel, type ModelName } from './models/catalogueModels.js';
 import { Flex } from './models/Flex.js';
@@ -778,40 +780,6 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		this.renderWaiters = [];
 
 	}
-
-}
-
-/** What a map's texture is: its size, and its mip levels (the GPU's own, or a chain built on the CPU). */
-export interface MapInfo {
-	width: number;
-	height: number;
-	/** 'chain': levels built on the CPU (`loading/normalMips.ts`); 'gpu': the GPU's own; 'none': a placeholder. */
-	mipmaps: 'chain' | 'gpu' | 'none';
-	levels: number;
-	lodBias: number;
-}
-
-function mapInfo( texture: Texture ): MapInfo {
-
-	const image = texture.image as { width?: number; height?: number } | null;
-	const chain = texture.mipmaps?.length ?? 0;
-	const width = image?.width ?? 0, height = image?.height ?? 0;
-	const mipmaps = chain > 0 ? 'chain' : texture.generateMipmaps && width * height > 1 ? 'gpu' : 'none';
-	const levels = chain > 0 ? chain : mipmaps === 'gpu' ? Math.floor( Math.log2( Math.max( width, height ) ) ) + 1 : 1;
-	return { width, height, mipmaps, levels, lodBias: lodBiasOf( texture ) };
-
-}
-
-/** A geometry with the attributes of a `PatchGeometry` (one degenerate triangle): to compile shaders for it. */
-function standInGeometry(): BufferGeometry {
-
-	const geometry = new BufferGeometry();
-	geometry.setIndex( new BufferAttribute( new Uint16Array( 3 ), 1 ) );
-	geometry.setAttribute( 'position', new BufferAttribute( new Float32Array( 9 ), 3 ) );
-	geometry.setAttribute( 'normal', new BufferAttribute( new Float32Array( 9 ), 3 ) );
-	geometry.setAttribute( 'tangent', new BufferAttribute( new Float32Array( 12 ), 4 ) );
-	geometry.setAttribute( 'uv', new BufferAttribute( new Float32Array( 6 ), 2 ) );
-	return geometry;
 
 }
 
