@@ -1,0 +1,375 @@
+"""Per-pixel normals and albedo re-solved with the lobes held fixed.
+
+Each pixel's unknowns are its normal (two tangent angles) and its albedo (one per channel).  Gauss–Newton
+runs on every pixel at once: the derivatives are :mod:`~selvedge.capture.material.terms`'s analytic ones,
+and since the albedo enters linearly and alike in every channel, its block of the normal equations is
+diagonal and is eliminated in closed form (a Schur complement), leaving one 2×2 solve per pixel — no
+per-pixel loop and no batched LU.  A pixel stops once its step is below ``tolerance`` or fails to lower
+its cost (it would take the same step again), so later iterations only touch the pixels still moving.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from selvedge.capture.material.lobes import ShadingFit
+from selvedge.capture.material.pixels import Observations, capture_pixels, pixel_inputs
+from selvedge.capture.material.terms import Lobes, Terms, evaluate, tangent_basis, unit
+
+__all__ = ["refine_capture_normals", "refine_normals"]
+
+#: Largest turn of a normal in one step (radians, ~11°): a linearisation is not trusted further.
+_MAX_TURN = 0.2
+#: Step lengths tried in turn until one lowers a pixel's cost.
+_BACKTRACK = (1.0, 0.5, 0.25)
+
+
+def _weights(ob: Observations, terms: Terms, rho: np.ndarray) -> np.ndarray:
+    """Observations used (K, P): usable, lit beyond ``min_shading``, and not cast into shadow (an observation
+    far darker than the diffuse part alone: the lobes only add light)."""
+    return ob.usable & (terms.nl > ob.min_shading) & (ob.total >= 0.5 * terms.shade * rho.sum(axis=1))
+
+
+def _predict(terms: Terms, rho: np.ndarray, colour: np.ndarray) -> np.ndarray:
+    """The model (C, K, P): ``ρ max(0, l·n) + s B + c S``."""
+    return rho.T[:, None, :] * terms.shade[None] + terms.spec[None] + colour[:, None, :] * terms.sheen[None]
+
+
+def residuals(ob: Observations, n: np.ndarray, rho: np.ndarray, lobes: Lobes) -> tuple[np.ndarray, np.ndarray]:
+    """Per pixel: the whole model's squared residual summed over lights and channels, and the values used."""
+    normals = np.nan_to_num(n).astype(ob.planes.dtype)
+    albedo = np.nan_to_num(rho).astype(ob.planes.dtype)
+    terms = evaluate(lobes, normals, ob.lights, ob.half)
+    w = _weights(ob, terms, albedo)
+    residual = (ob.planes - _predict(terms, albedo, lobes.colour.astype(albedo.dtype))) * w[None]
+    return (residual**2).sum(axis=(0, 1)), w.sum(axis=0) * ob.planes.shape[0]
+
+
+def _candidates(n: np.ndarray, search: float, starts):
+    """Starting normals to judge: each given start, the normals given, and with ``search`` > 0 the cap
+    within ``search`` degrees of them (rings of 12 at 1/4 … 4/4 of it)."""
+    yield from starts
+    yield n
+    if search > 0:
+        e1, e2 = tangent_basis(n)
+        for ring in (search * (i + 1) / 4 for i in range(4)):
+            tilt = math.radians(ring)
+            for phi in np.arange(12) * (2 * math.pi / 12):
+                yield unit(math.cos(tilt) * n + math.sin(tilt) * (math.cos(phi) * e1 + math.sin(phi) * e2))
+
+
+def _search(ob: Observations, n: np.ndarray, rho: np.ndarray, lobes: Lobes, search: float, starts=()):
+    """The best starting normal of each pixel among :func:`_candidates`, each judged with its least-squares
+    albedo for the lobes' prediction there (mean squared residual over the observations it uses).
+
+    In float32 whatever the observations' dtype: it only ranks starting points for Gauss–Newton.
+    """
+    ob = ob.astype(np.float32)
+    n = n.astype(np.float32)
+    data = ob.planes
+    colour = lobes.colour.astype(data.dtype)[:, None, :]
+    best_cost = np.full(n.shape[0], np.inf, np.float32)
+    best_n, best_rho = n.copy(), rho.astype(np.float32)
+    for cand in _candidates(n, search, [np.asarray(v, np.float32) for v in starts]):
+        terms = evaluate(lobes, cand, ob.lights, ob.half)
+        shade = terms.shade
+        lobe = terms.spec[None] + colour * terms.sheen[None]
+        w = ob.usable & (shade > ob.min_shading)
+        ws = w * shade
+        den = (ws * shade).sum(axis=0)
+        albedo = np.maximum(((data - lobe) * ws[None]).sum(axis=1) / np.maximum(den, 1e-12), 0.0)  # (C, P)
+        # observations cast into shadow are left out, as in the Gauss–Newton steps
+        w &= ob.total >= 0.5 * shade * albedo.sum(axis=0)
+        res = (data - albedo[:, None, :] * shade[None] - lobe) * w[None]
+        count = w.sum(axis=0)
+        total = (res**2).sum(axis=(0, 1)) / np.maximum(count, 1)
+        better = (total < best_cost) & (count >= 3) & (cand[:, 2] > 0.05)
+        best_cost = np.where(better, total, best_cost)
+        best_n[better], best_rho[better] = cand[better], albedo.T[better]
+    return best_n, best_rho
+
+
+def _step(ob: Observations, terms: Terms, rho: np.ndarray, colour: np.ndarray):
+    """One Gauss–Newton step per pixel, colour (C, 1) or (C, P): (normal step (2, P), albedo step (P, C),
+    cost (P,), the observations used (K, P), whether the step could be solved (P,))."""
+    C = rho.shape[1]
+    data = ob.planes
+    w = _weights(ob, terms, rho)
+    wf = w.astype(data.dtype)
+    residual = (data - _predict(terms, rho, colour)) * wf[None]
+    cost = (residual**2).sum(axis=(0, 1))
+    enough = w.sum(axis=0) >= 3
+    assert terms.dshade is not None and terms.dspec is not None and terms.dsheen is not None
+    # d(prediction_c)/d(angle j), (C, 2, K, P); and d/d(albedo_c) = shade in channel c alone.
+    jac = rho.T[:, None, None, :] * terms.dshade[None] + terms.dspec[None] + colour[:, None, None, :] * terms.dsheen[None]
+    jw = jac * wf
+    shade = terms.shade
+    a00 = (jw[:, 0] * jac[:, 0]).sum(axis=(0, 1))
+    a01 = (jw[:, 0] * jac[:, 1]).sum(axis=(0, 1))
+    a11 = (jw[:, 1] * jac[:, 1]).sum(axis=(0, 1))
+    cross = (jw * shade).sum(axis=2)  # (C, 2, P): normal × albedo blocks
+    d = (wf * shade * shade).sum(axis=0)
+    bn = (jac * residual[:, None]).sum(axis=(0, 2))  # (2, P)
+    br = (shade * residual).sum(axis=1)  # (C, P)
+    damping = 1e-6 * np.maximum(a00 + a11 + C * d, 1e-12)  # keeps a flat direction from an endless step
+    a00, a11, d = a00 + damping, a11 + damping, d + damping
+    # The albedo block is d·I: eliminate it (Schur complement), solve the 2×2, back-substitute.
+    m00 = a00 - (cross[:, 0] ** 2).sum(axis=0) / d
+    m01 = a01 - (cross[:, 0] * cross[:, 1]).sum(axis=0) / d
+    m11 = a11 - (cross[:, 1] ** 2).sum(axis=0) / d
+    g0 = bn[0] - (cross[:, 0] * br).sum(axis=0) / d
+    g1 = bn[1] - (cross[:, 1] * br).sum(axis=0) / d
+    det = m00 * m11 - m01 * m01
+    solvable = enough & (det > 1e-12 * np.maximum(m00 * m11, 1e-30))
+    det = np.where(solvable, det, 1.0)
+    turn = np.stack([(m11 * g0 - m01 * g1) / det, (m00 * g1 - m01 * g0) / det])
+    albedo_step = (br - cross[:, 0] * turn[0] - cross[:, 1] * turn[1]) / d  # (C, P)
+    size = np.hypot(turn[0], turn[1])
+    cap = np.minimum(1.0, _MAX_TURN / np.maximum(size, 1e-12))  # at most ~11° a step
+    turn *= cap
+    albedo_step *= cap
+    turn[:, ~solvable] = 0.0
+    albedo_step[:, ~solvable] = 0.0
+    return turn, albedo_step.T, cost, w, solvable
+
+
+def _gauss_newton(ob, n, rho, lobes, good, *, iterations, tolerance):
+    """Gauss–Newton on the pixels in ``good`` (see the module); n and rho updated in place."""
+    active = np.flatnonzero(good)
+    for _ in range(int(iterations)):
+        if active.size == 0:
+            break
+        everyone = active.size == n.shape[0]
+        o = ob if everyone else ob.take(active)
+        lb = lobes if everyone else lobes.take(active)
+        na, ra = n[active], rho[active]
+        terms = evaluate(lb, na, o.lights, o.half, normal=True)
+        turn, albedo_step, cost, w, solvable = _step(o, terms, ra, lb.colour.astype(ra.dtype))
+        assert terms.e1 is not None and terms.e2 is not None
+        moved = np.zeros(active.size, bool)
+        length = np.zeros(active.size)
+        pending = np.flatnonzero(solvable)
+        for scale in _BACKTRACK:
+            if pending.size == 0:
+                break
+            sub = o.take(pending)
+            trial_n = unit(na[pending] + scale * (turn[0, pending, None] * terms.e1[pending]
+                                                  + turn[1, pending, None] * terms.e2[pending]))
+            trial_rho = np.maximum(ra[pending] + scale * albedo_step[pending], 0.0)
+            lt = lb.take(pending)
+            trial = evaluate(lt, trial_n, sub.lights, sub.half)
+            residual = (sub.planes - _predict(trial, trial_rho, lt.colour.astype(trial_rho.dtype))) * w[None][:, :, pending]
+            better = (residual**2).sum(axis=(0, 1)) < cost[pending]
+            chosen = pending[better]
+            na[chosen], ra[chosen] = trial_n[better], trial_rho[better]
+            moved[chosen] = True
+            length[chosen] = scale * np.hypot(turn[0, chosen], turn[1, chosen])
+            pending = pending[~better]
+        n[active], rho[active] = na, ra
+        # A pixel whose step failed would take the same step again; one whose step was tiny has converged.
+        active = active[moved & (length > tolerance)]
+
+
+def solve_pixels(ob: Observations, n: np.ndarray, rho: np.ndarray, lobes: Lobes, *, iterations: int,
+                 search: float = 0.0, starts=(), tolerance: float = 1e-5) -> tuple[np.ndarray, np.ndarray]:
+    """Normals (P, 3) and albedo (P, C) re-solved under fixed lobes: the cap search, then Gauss–Newton.
+
+    ``starts``: other starting normals (P, 3), each pixel starting from whichever of them, the normal
+    given and its cap explains it best.  Pixels with a non-finite normal or albedo come back NaN; pixels
+    with fewer than three usable observations as they were.  ``tolerance``: a pixel stops when its
+    normal's step is below it (radians; 1e-5 is 0.0006°).
+    """
+    dtype = ob.planes.dtype
+    n = np.asarray(n, dtype).copy()
+    rho = np.asarray(rho, dtype).copy()
+    good = np.isfinite(n).all(axis=1) & np.isfinite(rho).all(axis=1)
+    n[~good] = (0.0, 0.0, 1.0)
+    rho[~good] = 0.0
+    # The per-pixel cost has several minima where a highlight is strong (a normal that puts the highlight
+    # under another light explains the data nearly as well): start from the best of a cap of normals
+    # around the one given, each with its least-squares albedo for the lobes' prediction at it.
+    if search > 0 or len(starts):
+        n, rho = (v.astype(dtype) for v in _search(ob, n, rho, lobes, search, starts))
+    _gauss_newton(ob, n, rho, lobes, good, iterations=iterations, tolerance=tolerance)
+    n[~good] = np.nan
+    rho[~good] = np.nan
+    return n, rho
+
+
+def solve_stuck(ob: Observations, n: np.ndarray, rho: np.ndarray, lobes: Lobes, *, iterations: int,
+                search: float = 32.0, threshold: float = 2.0, also=None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`solve_pixels` from where each pixel is, then the cap search only where that leaves a pixel
+    caught in another minimum: its RMS residual beyond ``threshold`` robust scales (1.4826 × the median).
+
+    Most pixels converge from where they are, and a pixel's cost only has other minima where a strong
+    lobe moves between lights; searching every pixel's cap (49 starts) costs some 25 solves.  ``also``,
+    another start (normals, albedo) — e.g. photometric stereo's, which lobes fitted since have not bent —
+    is solved from too, each pixel keeping whichever explains it better, and the search is made around
+    it (a pixel caught in another minimum is often further from the truth than where it started).
+    """
+
+    def rms_of(sub, normals, albedo, part):
+        per_pixel, used = residuals(sub, normals, albedo, part)
+        return np.sqrt(per_pixel / np.maximum(used, 1)), used
+
+    n1, rho1 = solve_pixels(ob, n, rho, lobes, iterations=iterations)
+    rms, used = rms_of(ob, n1, rho1, lobes)
+    if also is not None:
+        n2, rho2 = solve_pixels(ob, also[0], also[1], lobes, iterations=iterations)
+        rms2, used2 = rms_of(ob, n2, rho2, lobes)
+        better = (used2 > 0) & ((rms2 < rms) | (used == 0))
+        n1[better], rho1[better], rms[better], used[better] = n2[better], rho2[better], rms2[better], used2[better]
+    scale = 1.4826 * float(np.median(rms[used > 0])) if (used > 0).any() else 0.0
+    stuck = np.flatnonzero((used > 0) & (rms > threshold * scale))
+    if stuck.size:
+        sub = ob.take(stuck)
+        part = lobes.take(stuck)
+        start_n, start_rho = (n, rho) if also is None else also
+        again, albedo = solve_pixels(sub, start_n[stuck], start_rho[stuck], part, iterations=iterations,
+                                     search=search)
+        keep = rms_of(sub, again, albedo, part)[0] < rms[stuck]
+        n1[stuck[keep]], rho1[stuck[keep]] = again[keep], albedo[keep]
+    return n1, rho1
+
+
+def refine_normals(
+    observations: np.ndarray,
+    lights: np.ndarray,
+    normals: np.ndarray,
+    albedo: np.ndarray,
+    fit: ShadingFit,
+    *,
+    saturation: float | None = None,
+    min_shading: float = 0.05,
+    search: float = 32.0,
+    iterations: int = 4,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-pixel normals and albedo re-solved with a fit's lobes in the model (the lobes held fixed).
+
+    Photometric stereo explains a highlight or a sheen by tilting the normal toward the light that shows
+    it; with the lobes predicted, each pixel's normal (two tangent angles) and albedo (per channel) are
+    fitted to ``ρ max(0, l·n) + [l·n > 0] (s B + c S)`` (the package's model) by Gauss–Newton, each pixel
+    accepting only steps that lower its own residual.  Where a highlight is strong the cost has several
+    minima, so each pixel starts from the best of a cap of normals within ``search`` degrees of the one
+    given (each with its least-squares albedo).
+
+    Parameters
+    ----------
+    observations : ndarray, shape (K, P) or (K, P, C)
+        Linear intensities divided by each light's intensity.
+    lights : ndarray, shape (K, 3) or (K, P, 3)
+        Unit vectors toward the lights.
+    normals : ndarray, shape (P, 3)
+        Starting normals (e.g. photometric stereo's); NaN rows are left NaN.
+    albedo : ndarray, shape (P,) or (P, C)
+    fit : ShadingFit
+        The lobes (e.g. :func:`~selvedge.capture.material.fit_shading`'s with ``joint=True``).
+    saturation, min_shading
+        As in :func:`~selvedge.capture.material.fit_shading`.
+    search : float
+        Half-angle in degrees of the cap of starting normals (0: start from the normals given).
+    iterations : int
+        Gauss–Newton iterations at most (a pixel stops earlier once its steps are below 1e-6 rad).
+
+    Returns
+    -------
+    normals : ndarray, shape (P, 3)
+    albedo : ndarray, shape (P, C)
+
+    Raises
+    ------
+    ValueError
+        Shapes that disagree (the message names them).
+    """
+    obs, L, n, rho = pixel_inputs(observations, lights, normals, albedo)
+    ob = Observations.build(obs, L, saturation=saturation, min_shading=min_shading)
+    n, rho = solve_pixels(ob, n, rho, Lobes.of(fit, obs.shape[2]), iterations=iterations, search=search)
+    return n.astype(np.float64), rho.astype(np.float64)
+
+
+def predicted_starts(ob: Observations, n: np.ndarray, rho: np.ndarray, lobes: Lobes, *, sample: int = 4000,
+                     neighbours: int = 4, position: np.ndarray | None = None) -> np.ndarray:
+    """Starting normals (P, 3) for every pixel: its own normal turned as the lobes turned its look-alikes'.
+
+    The lobes bend photometric stereo's normals (the ones given) by what they add under each light, so by
+    an amount that depends on the normal and on the albedo they are added to: two pixels with similar
+    normals and albedo are bent alike.  A regular ``sample`` of the pixels is solved robustly
+    (:func:`solve_stuck`), and every pixel is then turned by the mean correction of its ``neighbours``
+    nearest sampled pixels in (n_x, n_y, 0.3 log luminance[, position]) — for near lights, whose
+    directions change across the frame, ``position`` (P, 2) in units of the frame counts too.  On a
+    twill whose highlight bends the normals by 12°, the starts are within about 1° of the truth and
+    Gauss–Newton converges from them in two steps, where from photometric stereo's a third of the pixels
+    fall into another minimum.
+    """
+    from scipy.spatial import cKDTree
+
+    P, C = rho.shape
+    weights = np.array([0.2126, 0.7152, 0.0722]) if C == 3 else np.full(C, 1.0 / C)
+    columns = [n[:, 0], n[:, 1], 0.3 * np.log(np.maximum(np.nan_to_num(rho) @ weights, 1e-4))]
+    if position is not None:
+        columns += [position[:, 0], position[:, 1]]
+    features = np.column_stack(columns)
+    good = np.isfinite(features).all(axis=1) & np.isfinite(n).all(axis=1)
+    chosen = np.flatnonzero(good)
+    if chosen.size <= 2 * sample:
+        return n
+    chosen = chosen[np.linspace(0, chosen.size - 1, int(sample)).round().astype(np.int64)]
+    solved, _ = solve_stuck(ob.take(chosen), n[chosen], rho[chosen], lobes.take(chosen), iterations=4)
+    correction = np.nan_to_num(solved.astype(np.float64) - n[chosen])
+    _, nearest = cKDTree(features[chosen]).query(np.where(good[:, None], features, 0.0), k=int(neighbours))
+    start = unit(n + correction[nearest].mean(axis=1))
+    return np.where(good[:, None], start, n)
+
+
+def refine_capture_normals(spec, maps_dir, fit: ShadingFit, *, srgb: bool, chunk: int = 8192) -> np.ndarray:
+    """Every pixel's normal re-solved under the capture's fitted lobes (:func:`refine_normals` on a capture folder).
+
+    The photographs are linearised as :func:`~selvedge.capture.material.fit_capture` does; returns
+    (H, W, 3) unit normals, NaN where ``normal.png`` has none (and the stored normals wherever a pixel has
+    too few usable observations).  A matte fit (no lobe) returns the stored normals: they are the model's.
+
+    Each pixel starts from the better of its stored normal and :func:`predicted_starts`' (the stored
+    one turned as the lobes turned similar pixels'), and takes Gauss–Newton steps; pixels the model then
+    still leaves far off (a normal caught in another minimum) search the cap around the stored normal.
+    Solved in float32, ``chunk`` pixels at a time (arrays that stay in the processor's cache: a step
+    costs a third as much per pixel as on the whole image at once); the normals' accuracy (hundredths of
+    a degree) is far above float32's resolution.
+    """
+    observations, directions, normals, rho, index, (rows, cols) = capture_pixels(spec, maps_dir, srgb=srgb,
+                                                                                 max_pixels=None)
+    refined = np.full((rows * cols, 3), np.nan)
+    lobes = Lobes.of(fit, observations.shape[2])
+    if not (lobes.specular or lobes.sheen):  # no lobe: photometric stereo's normals are the model's
+        refined[index] = normals
+        return refined.reshape(rows, cols, 3)
+    ob_all = Observations.build(observations, directions, saturation=None, min_shading=0.05, dtype=np.float32)
+    del observations
+    position = None
+    if directions.ndim == 3:  # near lights: the bend depends on where the pixel is
+        position = np.column_stack([index // cols / max(rows, cols), index % cols / max(rows, cols)])
+    start = predicted_starts(ob_all, normals, rho, lobes, position=position)
+    P = index.size
+    solved = np.empty((P, 3), np.float32)
+    rms = np.zeros(P)
+    used = np.zeros(P)
+    for begin in range(0, P, int(chunk)):
+        part = np.arange(begin, min(begin + int(chunk), P))
+        ob = ob_all.take(part)
+        n, albedo = solve_pixels(ob, normals[part], rho[part], lobes, iterations=3, starts=(start[part],))
+        per_pixel, used[part] = residuals(ob, n, albedo, lobes)
+        rms[part] = np.sqrt(per_pixel / np.maximum(used[part], 1))
+        solved[part] = n
+    scale = 1.4826 * float(np.median(rms[used > 0])) if (used > 0).any() else 0.0
+    stuck = np.flatnonzero((used > 0) & (rms > 2.0 * scale))
+    for begin in range(0, stuck.size, int(chunk)):
+        part = stuck[begin:begin + int(chunk)]
+        ob = ob_all.take(part)
+        again, albedo = solve_pixels(ob, normals[part], rho[part], lobes, iterations=4, search=32.0)
+        per_pixel, count = residuals(ob, again, albedo, lobes)
+        # The search's result where it explains the pixel better than the first solve did.
+        better = np.sqrt(per_pixel / np.maximum(count, 1)) < rms[part]
+        solved[part[better]] = again[better]
+    refined[index] = solved
+    return refined.reshape(rows, cols, 3)
