@@ -300,18 +300,19 @@ def ingest_capture(
     return stored
 
 
-def store_refined_normals(spec, maps_dir: Path, fit, srgb: bool) -> dict[str, Any]:
+def store_refined_normals(spec, maps_dir: Path, fit, srgb: bool, solved: dict | None = None) -> dict[str, Any]:
     """Replace ``normal.png`` by the normals re-solved under the fitted lobes; what changed, for capture.json.
 
     Photometric stereo tilts a normal toward the light whose highlight (or sheen) it sees; with the lobes
     in the model the normals are closer to the surface's (tests/capture/test_material.py measures it on
     synthetic captures against their ground truth). The height map stays the photometric-stereo one.
+    ``solved``: the fit's own pixels (``fit_capture(..., full_output=True)``), which the re-solve starts from.
     """
     from selvedge.capture.material import refine_capture_normals
     from selvedge.maps.io import write_png
 
     before = encoding.decode_normals(read_image(maps_dir / "normal.png", max_pixels=None))
-    refined = refine_capture_normals(spec, maps_dir, fit, srgb=srgb)
+    refined = refine_capture_normals(spec, maps_dir, fit, srgb=srgb, solved=solved)
     keep = np.isfinite(refined).all(axis=2)
     normals = np.where(keep[..., None], refined, before)
     valid = np.isfinite(normals).all(axis=2)
@@ -335,10 +336,10 @@ def _record_shading(spec, maps_dir: Path, srgb: bool) -> str | None:
     warning = None
     try:
         with np.errstate(all="ignore"):
-            fit = fit_capture(spec, maps_dir, srgb=srgb)
+            fit, solved = fit_capture(spec, maps_dir, srgb=srgb, full_output=True)
             record["material"] = fit.to_dict()
             if fit.specular > 0 or fit.sheen_roughness is not None:
-                record["normals_refined"] = store_refined_normals(spec, maps_dir, fit, srgb)
+                record["normals_refined"] = store_refined_normals(spec, maps_dir, fit, srgb, solved)
     except ValueError as exc:
         record["material"] = None
         warning = f"no shading parameters (specular, sheen, anisotropy) were fitted: {exc}"

@@ -81,10 +81,10 @@ def measure(swatch: Swatch, maps: Path) -> Measured:
     before = decode_normals(read_image(maps / "normal.png"))
     start = time.perf_counter()
     with np.errstate(all="ignore"):
-        fit = fit_capture(spec, maps, srgb=srgb)
+        fit, solved = fit_capture(spec, maps, srgb=srgb, full_output=True)
         fitted = time.perf_counter()
         if fit.specular > 0 or fit.sheen_roughness is not None:
-            store_refined_normals(spec, maps, fit, srgb)
+            store_refined_normals(spec, maps, fit, srgb, solved)
     refined = time.perf_counter()
     after = decode_normals(read_image(maps / "normal.png"))
     photos, albedo, normal = photo_check_inputs(spec, maps, srgb=srgb)

@@ -187,6 +187,13 @@ def fit_shading_pixels(
     saturation, min_shading, significance, anisotropy_floor, joint
         As in :func:`fit_shading`.
     """
+    return _fit_pixels(observations, lights, normals, albedo, saturation=saturation, min_shading=min_shading,
+                       significance=significance, anisotropy_floor=anisotropy_floor, joint=joint)[0]
+
+
+def _fit_pixels(observations, lights, normals, albedo, *, saturation, min_shading, significance,
+                anisotropy_floor, joint):
+    """:func:`fit_shading_pixels` with the pixels' normals (P, 3) and albedo (P, C) as the fit left them."""
     obs, L, n, rho = pixel_inputs(observations, lights, normals, albedo)
     if obs.shape[0] < 4:
         raise ValueError(f"the shading fit needs at least 4 photographs under different lights, got {obs.shape[0]}; "
@@ -194,12 +201,12 @@ def fit_shading_pixels(
     # Per pixel in float32 (the solvers sum over pixels in float64): half the memory traffic of float64, and
     # the parameters' accuracy is set by the photographs' noise, orders of magnitude above float32's.
     ob = Observations.build(obs, L, saturation=saturation, min_shading=min_shading, dtype=np.float32)
-    fit, _, _ = joint_fit(ob, n, rho, rounds=3 if joint else 0, significance=significance,
-                          anisotropy_floor=anisotropy_floor)
-    return fit
+    return joint_fit(ob, n, rho, rounds=3 if joint else 0, significance=significance,
+                     anisotropy_floor=anisotropy_floor)
 
 
-def fit_capture(spec, maps_dir, *, srgb: bool, max_pixels: int = 4000, joint: bool = True) -> ShadingFit:
+def fit_capture(spec, maps_dir, *, srgb: bool, max_pixels: int = 4000, joint: bool = True,
+                full_output: bool = False):
     """:func:`fit_shading` for a capture folder and the maps :func:`~selvedge.capture.pipeline.run_capture` made.
 
     The photographs are decoded and linearised as the capture did (its colour space, the dark frame
@@ -217,7 +224,24 @@ def fit_capture(spec, maps_dir, *, srgb: bool, max_pixels: int = 4000, joint: bo
         Whether the photographs are sRGB-encoded (the capture record's ``input.color_space``).
     max_pixels : int
         Pixels the fit uses, on a regular grid over the swatch.
-    """
-    observations, directions, normals, rho, _, _ = capture_pixels(spec, maps_dir, srgb=srgb, max_pixels=max_pixels)
-    return fit_shading_pixels(observations, directions, normals, rho, joint=joint)
+    joint : bool
+        As in :func:`fit_shading`.
+    full_output : bool
+        Also return the fit's pixels as it solved them, for
+        :func:`~selvedge.capture.material.refine_capture_normals` (``solved=``), which then starts every
+        pixel from them instead of solving a sample of its own.
 
+    Returns
+    -------
+    fit : ShadingFit
+    solved : dict
+        With ``full_output``: ``index`` (P,), the pixels in the flattened image, and ``normals`` (P, 3),
+        their normals re-solved with the lobes (photometric stereo's for a matte fit, or ``joint=False``).
+    """
+    observations, directions, normals, rho, index, _ = capture_pixels(spec, maps_dir, srgb=srgb,
+                                                                       max_pixels=max_pixels)
+    fit, solved_normals, _ = _fit_pixels(observations, directions, normals, rho, saturation=None, min_shading=0.05,
+                                         significance=1e-3, anisotropy_floor=0.15, joint=joint)
+    if full_output:
+        return fit, {"index": index, "normals": np.asarray(solved_normals, np.float64)}
+    return fit

@@ -280,7 +280,7 @@ def joint_lm(ob: Observations, n, rho, fit: ShadingFit, *, iterations=12, tolera
                 g = trial_g
                 lobes = trial_lobes
                 # The pixels' own Gauss–Newton steps, each accepted on its own, under the new lobes.
-                n, rho = solve_pixels(ob, trial_n, trial_rho, lobes, iterations=2)
+                n, rho = solve_pixels(ob, trial_n, trial_rho, lobes, iterations=1)
                 predicted, w, terms = _state(ob, n, rho, lobes, derivatives=True)
                 residual = (data - predicted) * w[None]
                 break
@@ -393,11 +393,15 @@ def joint_fit(ob: Observations, n, rho, *, rounds, significance, anisotropy_floo
     if x is None:  # matte: nothing to discount from the normals
         return fit, n, rho
     # 1. The lobe shape: a grid, each judged on a subset after re-solving its normals — coarse to fine:
-    # every shape on a quarter of the subset, then the few best on all of it.
+    # every shape on a quarter of the subset (in grey), then the few best on all of it.
     sub = np.linspace(0, P - 1, min(int(search_pixels), P)).round().astype(np.int64)
     shapes = [(math.log(m), a, angle, r) for m, a, angle, r in SHAPES] + [tuple(float(v) for v in x)]
     coarse = sub[::4] if sub.size >= 4 * 25 else sub
-    costs = _shape_costs(ob.take(coarse), n[coarse], rho[coarse], shapes, options)
+    if coarse.size < sub.size:  # the coarse step on the channels' mean too (a third of the observations)
+        costs = _shape_costs(ob.take(coarse).grey(), n[coarse], rho[coarse].mean(axis=1, keepdims=True), shapes,
+                             options)
+    else:
+        costs = _shape_costs(ob.take(coarse), n[coarse], rho[coarse], shapes, options)
     if not np.isfinite(costs).any():
         return fit, n, rho
     if coarse.size < sub.size:

@@ -74,6 +74,13 @@ class Observations:
                             lights=self.lights.astype(dtype), half=self.half.astype(dtype),
                             min_shading=self.min_shading)
 
+    def grey(self) -> Observations:
+        """The mean of the channels, as one channel: the model is linear in the channels (the lobes are
+        white, the sheen colour averages), so a normal explains the mean as well as it explains each."""
+        planes = self.planes.mean(axis=0, keepdims=True)
+        return Observations(planes=planes, usable=self.usable, total=planes[0], lights=self.lights, half=self.half,
+                            min_shading=self.min_shading)
+
     def repeat(self, count: int) -> Observations:
         """The pixels ``count`` times over (pixel p of copy i at ``i·P + p``), for a batch of lobe shapes."""
         index = np.tile(np.arange(self.pixels), count)
@@ -107,9 +114,10 @@ def pixel_inputs(observations, lights, normals, albedo):
     return obs, L, n, rho
 
 
-def capture_pixels(spec, maps_dir, *, srgb: bool, max_pixels: int | None):
+def capture_pixels(spec, maps_dir, *, srgb: bool, max_pixels: int | None, dtype=np.float64):
     """A capture's linear observations at the fit's pixels (all of the swatch's with ``max_pixels`` None):
-    (observations (K, P, C), lights (K, 3) or (K, P, 3), normals (P, 3), albedo (P, C), index, (H, W))."""
+    (observations (K, P, C) in ``dtype``, lights (K, 3) or (K, P, 3), normals (P, 3), albedo (P, C), index
+    (P,) of the pixels in the flattened image, (H, W))."""
     import json
     from pathlib import Path
 
@@ -142,7 +150,7 @@ def capture_pixels(spec, maps_dir, *, srgb: bool, max_pixels: int | None):
     planes = np.moveaxis(stack, 2, 0)
     lut = encoding.decode_lut(stack.dtype, srgb=srgb)
     top = full_scale(stack.dtype)
-    values = _linear(planes, lut, top, srgb).astype(np.float64)
+    values = _linear(planes, lut, top, srgb).astype(dtype, copy=False)
     if spec.dark is not None:
         dark = read_image(spec.dark, max_pixels=None)
         dark = (dark if dark.ndim == 3 else dark[..., None]).reshape(rows * cols, -1)[index]

@@ -22,6 +22,9 @@ __all__ = ["refine_capture_normals", "refine_normals"]
 
 #: Largest turn of a normal in one step (radians, ~11°): a linearisation is not trusted further.
 _MAX_TURN = 0.2
+#: A stored normal stops moving once its step is under this (radians, 0.006°): the noise leaves the normals
+#: a tenth of a degree or more from the surface's, and Gauss–Newton's next step is far smaller still.
+_STORED_TOLERANCE = 1e-4
 #: Step lengths tried in turn until one lowers a pixel's cost.
 _BACKTRACK = (1.0, 0.5, 0.25)
 
@@ -98,21 +101,26 @@ def _step(ob: Observations, terms: Terms, rho: np.ndarray, colour: np.ndarray):
     data = ob.planes
     w = _weights(ob, terms, rho)
     wf = w.astype(data.dtype)
-    residual = (data - _predict(terms, rho, colour)) * wf[None]
-    cost = (residual**2).sum(axis=(0, 1))
+    residual = data - _predict(terms, rho, colour)
+    residual *= wf
+    cost = np.einsum("ckp,ckp->p", residual, residual)
     enough = w.sum(axis=0) >= 3
     assert terms.dshade is not None and terms.dspec is not None and terms.dsheen is not None
-    # d(prediction_c)/d(angle j), (C, 2, K, P); and d/d(albedo_c) = shade in channel c alone.
-    jac = rho.T[:, None, None, :] * terms.dshade[None] + terms.dspec[None] + colour[:, None, None, :] * terms.dsheen[None]
-    jw = jac * wf
+    # d(prediction_c)/d(angle j), (C, 2, K, P), zero where an observation is not used (the weights are 0/1,
+    # so the products below need them once); d/d(albedo_c) = shade in channel c alone.  The reductions
+    # are einsums: fused products and sums, no temporaries the size of the Jacobian.
+    jac = rho.T[:, None, None, :] * terms.dshade[None]
+    jac += terms.dspec[None]
+    jac += colour[:, None, None, :] * terms.dsheen[None]
+    jac *= wf
     shade = terms.shade
-    a00 = (jw[:, 0] * jac[:, 0]).sum(axis=(0, 1))
-    a01 = (jw[:, 0] * jac[:, 1]).sum(axis=(0, 1))
-    a11 = (jw[:, 1] * jac[:, 1]).sum(axis=(0, 1))
-    cross = (jw * shade).sum(axis=2)  # (C, 2, P): normal × albedo blocks
-    d = (wf * shade * shade).sum(axis=0)
-    bn = (jac * residual[:, None]).sum(axis=(0, 2))  # (2, P)
-    br = (shade * residual).sum(axis=1)  # (C, P)
+    a00 = np.einsum("ckp,ckp->p", jac[:, 0], jac[:, 0])
+    a01 = np.einsum("ckp,ckp->p", jac[:, 0], jac[:, 1])
+    a11 = np.einsum("ckp,ckp->p", jac[:, 1], jac[:, 1])
+    cross = np.einsum("cakp,kp->cap", jac, shade)  # (C, 2, P): normal × albedo blocks
+    d = np.einsum("kp,kp->p", wf * shade, shade)
+    bn = np.stack([np.einsum("ckp,ckp->p", jac[:, j], residual) for j in (0, 1)])  # (2, P)
+    br = np.einsum("kp,ckp->cp", shade, residual)  # (C, P)
     damping = 1e-6 * np.maximum(a00 + a11 + C * d, 1e-12)  # keeps a flat direction from an endless step
     a00, a11, d = a00 + damping, a11 + damping, d + damping
     # The albedo block is d·I: eliminate it (Schur complement), solve the 2×2, back-substitute.
@@ -154,18 +162,22 @@ def _gauss_newton(ob, n, rho, lobes, good, *, iterations, tolerance):
         for scale in _BACKTRACK:
             if pending.size == 0:
                 break
-            sub = o.take(pending)
-            trial_n = unit(na[pending] + scale * (turn[0, pending, None] * terms.e1[pending]
-                                                  + turn[1, pending, None] * terms.e2[pending]))
+            whole = pending.size == active.size  # (the first try, usually: no copies)
+            sub = o if whole else o.take(pending)
+            lt = lb if whole else lb.take(pending)
+            wp = w if whole else w[:, pending]
+            step = turn[:, pending]
+            trial_n = unit(na[pending] + scale * (step[0, :, None] * terms.e1[pending]
+                                                  + step[1, :, None] * terms.e2[pending]))
             trial_rho = np.maximum(ra[pending] + scale * albedo_step[pending], 0.0)
-            lt = lb.take(pending)
             trial = evaluate(lt, trial_n, sub.lights, sub.half)
-            residual = (sub.planes - _predict(trial, trial_rho, lt.colour.astype(trial_rho.dtype))) * w[None][:, :, pending]
-            better = (residual**2).sum(axis=(0, 1)) < cost[pending]
+            residual = sub.planes - _predict(trial, trial_rho, lt.colour.astype(trial_rho.dtype))
+            residual *= wp
+            better = np.einsum("ckp,ckp->p", residual, residual) < cost[pending]
             chosen = pending[better]
             na[chosen], ra[chosen] = trial_n[better], trial_rho[better]
             moved[chosen] = True
-            length[chosen] = scale * np.hypot(turn[0, chosen], turn[1, chosen])
+            length[chosen] = scale * np.hypot(step[0, better], step[1, better])
             pending = pending[~better]
         n[active], rho[active] = na, ra
         # A pixel whose step failed would take the same step again; one whose step was tiny has converged.
@@ -289,87 +301,114 @@ def refine_normals(
     return n.astype(np.float64), rho.astype(np.float64)
 
 
-def predicted_starts(ob: Observations, n: np.ndarray, rho: np.ndarray, lobes: Lobes, *, sample: int = 4000,
-                     neighbours: int = 4, position: np.ndarray | None = None) -> np.ndarray:
+def predicted_starts(n: np.ndarray, rho: np.ndarray, sample: np.ndarray, solved: np.ndarray, *,
+                     neighbours: int = 1, position: np.ndarray | None = None) -> np.ndarray:
     """Starting normals (P, 3) for every pixel: its own normal turned as the lobes turned its look-alikes'.
 
-    The lobes bend photometric stereo's normals (the ones given) by what they add under each light, so by
-    an amount that depends on the normal and on the albedo they are added to: two pixels with similar
-    normals and albedo are bent alike.  A regular ``sample`` of the pixels is solved robustly
-    (:func:`solve_stuck`), and every pixel is then turned by the mean correction of its ``neighbours``
-    nearest sampled pixels in (n_x, n_y, 0.3 log luminance[, position]) — for near lights, whose
-    directions change across the frame, ``position`` (P, 2) in units of the frame counts too.  On a
-    twill whose highlight bends the normals by 12°, the starts are within about 1° of the truth and
-    Gauss–Newton converges from them in two steps, where from photometric stereo's a third of the pixels
-    fall into another minimum.
+    The lobes bend photometric stereo's normals (``n``) by what they add under each light, so by an
+    amount that depends on the normal and on the albedo they are added to: two pixels with similar
+    normals and albedo are bent alike.  Given the pixels ``sample`` (indices into the P pixels) solved
+    robustly under the lobes (``solved``, (S, 3)), every pixel is turned by the mean correction of its
+    ``neighbours`` nearest sampled pixels in (n_x, n_y, 0.3 log luminance[, position]) — for near lights,
+    whose directions change across the frame, ``position`` (P, 2) in units of the frame counts too.  The
+    nearest one alone predicts best (an average blurs corrections that change quickly with the normal).
+    On a twill whose highlight bends the normals by 12°, the starts come within about 1° of the truth
+    (median 0.3°) and Gauss–Newton converges from them in two steps, where from photometric stereo's a
+    third of the pixels fall into another minimum.
     """
     from scipy.spatial import cKDTree
 
-    P, C = rho.shape
+    C = rho.shape[1]
     weights = np.array([0.2126, 0.7152, 0.0722]) if C == 3 else np.full(C, 1.0 / C)
     columns = [n[:, 0], n[:, 1], 0.3 * np.log(np.maximum(np.nan_to_num(rho) @ weights, 1e-4))]
     if position is not None:
         columns += [position[:, 0], position[:, 1]]
     features = np.column_stack(columns)
-    good = np.isfinite(features).all(axis=1) & np.isfinite(n).all(axis=1)
-    chosen = np.flatnonzero(good)
-    if chosen.size <= 2 * sample:
+    good = np.isfinite(features).all(axis=1)
+    usable = good[sample] & np.isfinite(solved).all(axis=1)
+    if usable.sum() < int(neighbours):
         return n
-    chosen = chosen[np.linspace(0, chosen.size - 1, int(sample)).round().astype(np.int64)]
-    solved, _ = solve_stuck(ob.take(chosen), n[chosen], rho[chosen], lobes.take(chosen), iterations=4)
-    correction = np.nan_to_num(solved.astype(np.float64) - n[chosen])
-    _, nearest = cKDTree(features[chosen]).query(np.where(good[:, None], features, 0.0), k=int(neighbours))
-    start = unit(n + correction[nearest].mean(axis=1))
+    sample, solved = sample[usable], solved[usable]
+    correction = solved.astype(np.float64) - n[sample]
+    _, nearest = cKDTree(features[sample]).query(np.where(good[:, None], features, 0.0), k=int(neighbours))
+    start = unit(n + correction[nearest.reshape(n.shape[0], -1)].mean(axis=1))
     return np.where(good[:, None], start, n)
 
 
-def refine_capture_normals(spec, maps_dir, fit: ShadingFit, *, srgb: bool, chunk: int = 8192) -> np.ndarray:
+def refine_capture_normals(spec, maps_dir, fit: ShadingFit, *, srgb: bool, chunk: int = 8192,
+                           solved: dict | None = None) -> np.ndarray:
     """Every pixel's normal re-solved under the capture's fitted lobes (:func:`refine_normals` on a capture folder).
 
     The photographs are linearised as :func:`~selvedge.capture.material.fit_capture` does; returns
     (H, W, 3) unit normals, NaN where ``normal.png`` has none (and the stored normals wherever a pixel has
     too few usable observations).  A matte fit (no lobe) returns the stored normals: they are the model's.
 
-    Each pixel starts from the better of its stored normal and :func:`predicted_starts`' (the stored
-    one turned as the lobes turned similar pixels'), and takes Gauss–Newton steps; pixels the model then
-    still leaves far off (a normal caught in another minimum) search the cap around the stored normal.
-    Solved in float32, ``chunk`` pixels at a time (arrays that stay in the processor's cache: a step
-    costs a third as much per pixel as on the whole image at once); the normals' accuracy (hundredths of
-    a degree) is far above float32's resolution.
+    Each pixel starts from the better of its stored normal and :func:`predicted_starts`' (the stored one
+    turned as the lobes turned similar pixels'), and takes Gauss–Newton steps; pixels the model then still
+    leaves far off (a normal caught in another minimum) search the cap around the stored normal.  Solved
+    in float32, ``chunk`` pixels at a time (arrays that stay in the processor's cache: a step costs a
+    third as much per pixel as on the whole image at once); the normals' accuracy (hundredths of a degree)
+    is far above float32's resolution.
+
+    Parameters
+    ----------
+    spec, maps_dir, srgb
+        As for :func:`~selvedge.capture.material.fit_capture`.
+    fit : ShadingFit
+        The lobes.
+    chunk : int
+        Pixels solved at a time.
+    solved : dict, optional
+        ``fit_capture(..., full_output=True)``'s pixels — ``index`` (S,) in the flattened image and their
+        jointly solved ``normals`` (S, 3) — for the predicted starts; without it a regular sample of 4,000
+        pixels is solved here first.
     """
-    observations, directions, normals, rho, index, (rows, cols) = capture_pixels(spec, maps_dir, srgb=srgb,
-                                                                                 max_pixels=None)
+    observations, directions, normals, rho, index, (rows, cols) = capture_pixels(
+        spec, maps_dir, srgb=srgb, max_pixels=None, dtype=np.float32)
     refined = np.full((rows * cols, 3), np.nan)
     lobes = Lobes.of(fit, observations.shape[2])
     if not (lobes.specular or lobes.sheen):  # no lobe: photometric stereo's normals are the model's
         refined[index] = normals
         return refined.reshape(rows, cols, 3)
-    ob_all = Observations.build(observations, directions, saturation=None, min_shading=0.05, dtype=np.float32)
-    del observations
-    position = None
-    if directions.ndim == 3:  # near lights: the bend depends on where the pixel is
-        position = np.column_stack([index // cols / max(rows, cols), index % cols / max(rows, cols)])
-    start = predicted_starts(ob_all, normals, rho, lobes, position=position)
+    near = directions.ndim == 3
+
+    def pixels(part):  # the solvers' form of some of the pixels (one chunk at a time: memory stays bounded)
+        return Observations.build(observations[:, part], directions[:, part] if near else directions,
+                                  saturation=None, min_shading=0.05, dtype=np.float32)
+
     P = index.size
-    solved = np.empty((P, 3), np.float32)
+    if solved is not None and len(solved.get("index", ())):
+        at = np.searchsorted(index, np.asarray(solved["index"]))
+        ok = (at < P) & (index[np.minimum(at, P - 1)] == np.asarray(solved["index"]))
+        sample, sample_normals = at[ok], np.asarray(solved["normals"])[ok]
+    else:
+        sample = np.linspace(0, P - 1, min(P, 4000)).round().astype(np.int64)
+        sample_normals, _ = solve_stuck(pixels(sample), normals[sample], rho[sample], lobes, iterations=4)
+    position = None
+    if near:  # the bend depends on where the pixel is
+        position = np.column_stack([index // cols / max(rows, cols), index % cols / max(rows, cols)])
+    start = predicted_starts(normals, rho, sample, sample_normals, position=position)
+    result = np.empty((P, 3), np.float32)
     rms = np.zeros(P)
     used = np.zeros(P)
     for begin in range(0, P, int(chunk)):
         part = np.arange(begin, min(begin + int(chunk), P))
-        ob = ob_all.take(part)
-        n, albedo = solve_pixels(ob, normals[part], rho[part], lobes, iterations=3, starts=(start[part],))
+        ob = pixels(part)
+        n, albedo = solve_pixels(ob, normals[part], rho[part], lobes, iterations=3, starts=(start[part],),
+                                 tolerance=_STORED_TOLERANCE)
         per_pixel, used[part] = residuals(ob, n, albedo, lobes)
         rms[part] = np.sqrt(per_pixel / np.maximum(used[part], 1))
-        solved[part] = n
+        result[part] = n
     scale = 1.4826 * float(np.median(rms[used > 0])) if (used > 0).any() else 0.0
     stuck = np.flatnonzero((used > 0) & (rms > 2.0 * scale))
     for begin in range(0, stuck.size, int(chunk)):
         part = stuck[begin:begin + int(chunk)]
-        ob = ob_all.take(part)
-        again, albedo = solve_pixels(ob, normals[part], rho[part], lobes, iterations=4, search=32.0)
+        ob = pixels(part)
+        again, albedo = solve_pixels(ob, normals[part], rho[part], lobes, iterations=4, search=32.0,
+                                     tolerance=_STORED_TOLERANCE)
         per_pixel, count = residuals(ob, again, albedo, lobes)
         # The search's result where it explains the pixel better than the first solve did.
         better = np.sqrt(per_pixel / np.maximum(count, 1)) < rms[part]
-        solved[part[better]] = again[better]
-    refined[index] = solved
+        result[part[better]] = again[better]
+    refined[index] = result
     return refined.reshape(rows, cols, 3)
