@@ -255,15 +255,16 @@ def test_synth_then_demo(tmp_path):
     assert result.returncode == 0, result.stderr
     assert (tmp_path / "twill" / "capture.toml").is_file() and (tmp_path / "twill" / "truth" / "normal.tif").is_file()
     assert_user_error(run("synth", tmp_path / "x", "--kind", "velvet"), "unknown kind")
-    # 15 captures, each with the joint shading fit: minutes on a busy 2-core machine.
-    demo = run("demo", tmp_path / "demo", "--no-serve", "--size", "128", timeout=900)
+    # 15 captures, each with the joint shading fit and the normals' re-solve: about 40 s of CPU; the bound
+    # leaves room for a 2-core machine that is busy with other work.
+    demo = run("demo", tmp_path / "demo", "--no-serve", "--size", "128", timeout=300)
     assert demo.returncode == 0, demo.stderr
     assert "mean normal error vs ground truth" in demo.stdout
     error = float(demo.stdout.split("ground truth")[1].split("°")[0])
     assert error < 2.0
     assert (tmp_path / "demo" / "maps" / "report.html").is_file()
     assert "(15 samples)" in demo.stdout
-    again = run("demo", tmp_path / "demo", "--no-serve", "--size", "128", timeout=900)  # idempotent: nothing added twice
+    again = run("demo", tmp_path / "demo", "--no-serve", "--size", "128", timeout=300)  # idempotent: nothing added twice
     assert again.returncode == 0 and "(15 samples)" in again.stdout
 
 

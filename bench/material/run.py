@@ -4,8 +4,9 @@ with the fitted material against the fixed parameters, on the demo's swatches an
 Each swatch is synthesised as ``selvedge demo`` makes it (the six kinds, the first demo sample of each;
 256² unless ``--size``), captured, its material fitted and its normals re-solved as ingest does
 (:mod:`selvedge.catalogue.photocheck`), and every photograph checked as the sample page checks it
-(:func:`selvedge.capture.material.photo_check`: the page's shader numerics in Python). The fit's time is
-also measured on a 512² × 8-light capture. Writes bench/material/results.md and results.json.
+(:func:`selvedge.capture.material.photo_check`: the page's shader numerics in Python); each swatch's fit
+and re-solve time is recorded too (the timing benchmark proper, against a floor, is ``timing.py``).
+Writes bench/material/results.md and results.json.
 
     .venv/bin/python bench/material/run.py [--size 256]
 """
@@ -17,11 +18,8 @@ import json
 import statistics
 import sys
 import tempfile
-import time
 from datetime import datetime, timezone
 from pathlib import Path
-
-import numpy as np
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
@@ -29,11 +27,7 @@ sys.path.insert(0, str(REPO / "bench"))
 
 from machine import host_info, source_hash  # noqa: E402
 
-from selvedge.capture.formats import read_capture_folder  # noqa: E402
-from selvedge.capture.material import fit_capture, refine_capture_normals  # noqa: E402
-from selvedge.capture.pipeline import run_capture  # noqa: E402
 from selvedge.catalogue.photocheck import demo_swatches, measure  # noqa: E402
-from selvedge.synth import default_lights, synthesize  # noqa: E402
 
 
 def _truth(options: dict) -> str:
@@ -54,29 +48,6 @@ def _fitted(fit) -> str:
         colour = "/".join(f"{v:.3f}" for v in fit.sheen_colour)
         parts.append(f"sheen {colour} r {fit.sheen_roughness:.3f}")
     return ", ".join(parts)
-
-
-def _timing(base: Path, repeats: int = 3) -> dict:
-    """Fit (joint) and full-image normal refinement on a 512² × 8-light anisotropic twill, best of ``repeats``."""
-    folder = synthesize(base / "timing", kind="twill", size=(512, 512), lights=default_lights(8, slant=45.0), seed=5,
-                        specular=0.25, shininess=50.0, anisotropy=0.7, anisotropy_angle=30.0, noise=0.001,
-                        overwrite=True)
-    maps = base / "timing-maps"
-    run_capture(folder, maps, overwrite=True)
-    spec = read_capture_folder(folder)
-    fits, refines, given = [], [], []
-    with np.errstate(all="ignore"):
-        for _ in range(repeats):
-            start = time.perf_counter()
-            fit = fit_capture(spec, maps, srgb=False)
-            middle = time.perf_counter()
-            refine_capture_normals(spec, maps, fit, srgb=False)
-            fits.append(middle - start)
-            refines.append(time.perf_counter() - middle)
-            start = time.perf_counter()
-            fit_capture(spec, maps, srgb=False, joint=False)
-            given.append(time.perf_counter() - start)
-    return {"fit_s": min(fits), "refine_s": min(refines), "fit_on_given_normals_s": min(given)}
 
 
 def main() -> None:
@@ -100,7 +71,6 @@ def main() -> None:
                 "photos_fitted_lower": sum(f < x for f, x in zip(fitted, fixed, strict=True)), "photos": len(fitted),
             })
             print(rows[-1], file=sys.stderr, flush=True)
-        timing = _timing(base)
     lines = [
         "# Measured material: fit from the photographs, and the photo check", "",
         f"{datetime.now(timezone.utc).isoformat(timespec='seconds')}, `bench/material/run.py --size {args.size}`; "
@@ -117,11 +87,13 @@ def main() -> None:
         lines.append(f"| {r['swatch']} | {r['truth']} | {r['fit']} | {r['normal_error_ps_deg']:.2f} → "
                      f"{r['normal_error_stored_deg']:.2f} | **{r['fitted_mean']:.2f} %** | {r['fixed_mean']:.2f} % "
                      f"| {r['photos_fitted_lower']} of {r['photos']} |")
-    lines += ["", f"Time, 512² × 8 lights (anisotropic twill, 4,000 pixels fitted), best of 3: joint fit "
-              f"{timing['fit_s']:.2f} s (the fit on the given normals alone {timing['fit_on_given_normals_s']:.2f} s), "
-              f"re-solving every pixel's normal {timing['refine_s']:.2f} s.", ""]
+    fit_s = [r["fit_s"] for r in rows]
+    refine_s = [r["refine_s"] for r in rows]
+    lines += ["", f"Time per swatch ({args.size}², one run each, wall clock): fit {min(fit_s):.2f}–{max(fit_s):.2f} s, "
+              f"re-solving every pixel's normal {min(refine_s):.2f}–{max(refine_s):.2f} s; against a floor, at 256² "
+              "and 512², in [timing.md](timing.md) (`bench/material/timing.py`).", ""]
     (HERE / "results.md").write_text("\n".join(lines) + "\n")
-    (HERE / "results.json").write_text(json.dumps({"rows": rows, "timing": timing, "machine": host_info(),
+    (HERE / "results.json").write_text(json.dumps({"rows": rows, "machine": host_info(),
                                                    "sources": source_hash()}, indent=2) + "\n")
     print("\n".join(lines))
 

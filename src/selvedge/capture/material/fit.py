@@ -32,7 +32,7 @@ def fit_shading(
     """Fit one sample's specular, anisotropy and sheen parameters from its photographs.
 
     What the Lambertian model leaves, ``photo − ρ max(0, l·n)``, is fitted by
-    the lobes of the module's model, pooled over the pixels (one set of
+    the lobes of the package's model, pooled over the pixels (one set of
     parameters for the sample, not one per pixel).  The photometric-stereo
     albedo absorbs whatever part of a lobe varies like ``max(0, l·n)`` over a
     pixel's lights, so each pixel also gets an albedo correction δρ (per
@@ -87,18 +87,23 @@ def fit_shading(
     and lobes fitted on them are far off (a broad lobe explains highlights seen in the wrong place).
     With ``joint=True``: (1) the lobes of the grid-best shape must pass the F test at all (else the
     sample is matte, done); (2) each lobe shape of a coarse grid (power 10, 30, 100; isotropic or
-    strength 0.6 at four directions; sheen roughness 0.35, 0.8) is judged on 400 of the pixels by what
-    the whole model leaves once their normals and albedo are re-solved under it (:func:`refine_normals`:
-    a search over a cap of normals, then Gauss–Newton), weights by least squares; (3) from the best
-    shape, Levenberg–Marquardt over every unknown — each pixel's normal and albedo and the lobes'
-    weights and shapes — with the per-pixel blocks eliminated by their Schur complement (as in bundle
-    adjustment, Triggs et al. 2000) and pixels beyond three robust scales down-weighted; the pixels
-    then search again under the joint lobes, and the joint step runs once more; (4) each lobe is kept
-    only if the joint model with it beats the joint model without it (normals re-solved in both) in an
-    F test; (5) the weights are re-fitted by variable projection at the refined normals, with the
-    per-lobe F tests above.  On synthetic captures the lobes come back within 1 % and the normals within
-    a fraction of a degree (tests/capture/test_photo_check.py, bench/material/results.md).  Sheen
-    roughness is kept at 0.3 or more (sharper sheens trade with the albedo on flat weaves).
+    strength 0.6 at four directions; sheen roughness 0.35, 0.8) is judged by what the whole model leaves
+    once a subset of pixels has its normals and albedo re-solved under it (a search over a cap of
+    normals, then Gauss–Newton; weights by least squares before and after), coarse to fine: every shape
+    on 100 pixels in grey (the channels' mean, which the model explains as it explains each channel),
+    the 4 best on 400 pixels in colour, all shapes of a step in one batch; (3) from the best shape,
+    Levenberg–Marquardt over every unknown — each pixel's normal and albedo and the lobes' weights and
+    shapes — with the per-pixel blocks eliminated by their Schur complement (as in bundle adjustment,
+    Triggs et al. 2000) and pixels beyond three robust scales down-weighted, first on every 4th pixel,
+    then on all, until a step moves no parameter by half its standard error; the pixels the joint lobes
+    still leave beyond two robust scales (a normal caught in another minimum) then search the cap around
+    photometric stereo's normal, and the joint step runs once more; (4) each lobe is kept only if the
+    joint model with it beats the joint model without it, solved the same way, in an F test; (5) the
+    weights are re-fitted by variable projection at the refined normals, with the per-lobe F tests
+    above.  On synthetic captures the lobes come back within 0.1 % and the normals within a fraction of
+    a degree (tests/capture/test_photo_check.py, bench/material/results.md), in about a second per
+    sample whatever its size (bench/material/timing.md).  Sheen roughness is kept at 0.3 or more
+    (sharper sheens trade with the albedo on flat weaves).
 
     Known limit: a dark fabric whose highlight outshines its diffuse light under most lights (a navy
     satin of specular weight 0.4) bends the photometric-stereo normals by 15° or more, and the shape
@@ -112,7 +117,7 @@ def fit_shading(
 
     References
     ----------
-    See the module's references (Ashikhmin & Shirley 2000, Estevez & Kulla 2017, Walter et al. 2007,
+    See the package's references (Ashikhmin & Shirley 2000, Estevez & Kulla 2017, Walter et al. 2007,
     Golub & Pereyra 2003).
 
     Examples

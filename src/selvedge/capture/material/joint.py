@@ -359,15 +359,19 @@ def _shape_costs(ob: Observations, n, rho, shapes, options) -> np.ndarray:
     return costs
 
 
-def _staged_lm(ob: Observations, n, rho, fit: ShadingFit, *, iterations: int):
+def _staged_lm(ob: Observations, n, rho, fit: ShadingFit, *, iterations: int, given):
     """:func:`joint_lm` coarse to fine in the pixels: from far off, first on every 4th pixel (a step costs
-    a quarter), then — the pixels re-solved under those lobes — on all of them, which is then a few steps
-    from converged (the subset's optimum is within a couple of the whole's standard errors)."""
+    a quarter), then — every pixel re-solved under those lobes, from the better of where it is and the
+    ``given`` normals, the few still far off searched (a pixel left where the first lobes put it can sit
+    in another minimum under the new ones) — on all of them, which is then a few steps from converged
+    (the subset's optimum is within a couple of the whole's standard errors)."""
     P, C = ob.pixels, ob.planes.shape[0]
     if P >= 4 * _LM_COARSE:
         few = np.arange(0, P, 4)
-        fit, _, _ = joint_lm(ob.take(few), n[few], rho[few], fit, iterations=iterations)
-        n, rho = solve_pixels(ob, n, rho, Lobes.of(fit, C), iterations=2)
+        fit, n_few, rho_few = joint_lm(ob.take(few), n[few], rho[few], fit, iterations=iterations)
+        n, rho = np.array(n, n_few.dtype), np.array(rho, rho_few.dtype)
+        n[few], rho[few] = n_few, rho_few
+        n, rho = solve_stuck(ob, n, rho, Lobes.of(fit, C), iterations=2, also=given)
     return joint_lm(ob, n, rho, fit, iterations=iterations)
 
 
@@ -376,7 +380,7 @@ def _joint_solve(ob: Observations, n, rho, fit: ShadingFit, *, rounds: int, give
     minimum look again under the joint lobes (:func:`~selvedge.capture.material.refine.solve_stuck`, from
     where they are and from the ``given`` normals and albedo), and the joint step runs once more."""
     C = ob.planes.shape[0]
-    joint, n, rho = _staged_lm(ob, n, rho, fit, iterations=4 * int(rounds))
+    joint, n, rho = _staged_lm(ob, n, rho, fit, iterations=4 * int(rounds), given=given)
     n, rho = solve_stuck(ob, n, rho, Lobes.of(joint, C), iterations=2, also=given)
     return joint_lm(ob, n, rho, joint, iterations=int(rounds))
 

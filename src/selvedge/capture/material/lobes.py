@@ -34,7 +34,7 @@ def shininess_roughness(shininess: float) -> float:
 
 
 def anisotropic_exponent(shininess: float, strength: float) -> float:
-    """The power m_t along the anisotropy direction for power m across it and strength a (see the module)."""
+    """The power m_t along the anisotropy direction for power m across it and strength a (see :mod:`selvedge.capture.material`)."""
     alpha = math.sqrt(2.0 / (float(shininess) + 2.0))
     alpha_t = alpha + (1.0 - alpha) * float(strength) ** 2
     return max(2.0 / (alpha_t * alpha_t) - 2.0, 0.0)

@@ -122,7 +122,7 @@ def capture_pixels(spec, maps_dir, *, srgb: bool, max_pixels: int | None, dtype=
     from pathlib import Path
 
     from selvedge.capture.lights import validate_lights
-    from selvedge.capture.pipeline import DEFAULT_SATURATION, _illumination, _linear, _load_mask
+    from selvedge.capture.pipeline import DEFAULT_SATURATION, _illumination, _linear, _load_mask, _Pool, _workers
     from selvedge.maps import encoding
     from selvedge.maps.io import full_scale, read_image
 
@@ -142,11 +142,13 @@ def capture_pixels(spec, maps_dir, *, srgb: bool, max_pixels: int | None, dtype=
         index = index[np.linspace(0, index.size - 1, int(max_pixels)).round().astype(np.int64)]
     lights = validate_lights(spec.directions, names=spec.names)
     illumination = _illumination(spec, lights, rows, cols)
-    raw = []
-    for path in spec.images:
+
+    def pick(path):  # decoded on the pipeline's threads (the decoder releases the GIL); only the pixels kept
         image = read_image(path, max_pixels=None)
-        raw.append((image if image.ndim == 3 else image[..., None]).reshape(rows * cols, -1)[index])
-    stack = np.stack(raw)  # (K, P, C), the images' sample type
+        return (image if image.ndim == 3 else image[..., None]).reshape(rows * cols, -1)[index]
+
+    with _Pool(_workers()) as pool:
+        stack = np.stack(list(pool.map(pick, spec.images)))  # (K, P, C), the images' sample type
     planes = np.moveaxis(stack, 2, 0)
     lut = encoding.decode_lut(stack.dtype, srgb=srgb)
     top = full_scale(stack.dtype)

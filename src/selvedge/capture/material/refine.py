@@ -210,10 +210,21 @@ def solve_pixels(ob: Observations, n: np.ndarray, rho: np.ndarray, lobes: Lobes,
     return n, rho
 
 
+def noise_scale(rms: np.ndarray) -> float:
+    """The RMS residual of a pixel that the model explains (its noise), from pixels' RMS residuals.
+
+    The median is that only while most pixels are explained; under a highlight that outshines a dark
+    fabric's diffuse light most start in another minimum.  The lowest decile is still among the
+    explained ones then, and for a chi-like spread of ~20 observations it sits at ~0.78 of the median:
+    ``1.9 × decile`` is the usual 1.4826 × median when most pixels are explained.
+    """
+    return 1.9 * float(np.percentile(rms, 10)) if rms.size else 0.0
+
+
 def solve_stuck(ob: Observations, n: np.ndarray, rho: np.ndarray, lobes: Lobes, *, iterations: int,
                 search: float = 32.0, threshold: float = 2.0, also=None) -> tuple[np.ndarray, np.ndarray]:
     """:func:`solve_pixels` from where each pixel is, then the cap search only where that leaves a pixel
-    caught in another minimum: its RMS residual beyond ``threshold`` robust scales (1.4826 × the median).
+    caught in another minimum: its RMS residual beyond ``threshold`` times :func:`noise_scale`.
 
     Most pixels converge from where they are, and a pixel's cost only has other minima where a strong
     lobe moves between lights; searching every pixel's cap (49 starts) costs some 25 solves.  ``also``,
@@ -233,8 +244,7 @@ def solve_stuck(ob: Observations, n: np.ndarray, rho: np.ndarray, lobes: Lobes, 
         rms2, used2 = rms_of(ob, n2, rho2, lobes)
         better = (used2 > 0) & ((rms2 < rms) | (used == 0))
         n1[better], rho1[better], rms[better], used[better] = n2[better], rho2[better], rms2[better], used2[better]
-    scale = 1.4826 * float(np.median(rms[used > 0])) if (used > 0).any() else 0.0
-    stuck = np.flatnonzero((used > 0) & (rms > threshold * scale))
+    stuck = np.flatnonzero((used > 0) & (rms > threshold * noise_scale(rms[used > 0])))
     if stuck.size:
         sub = ob.take(stuck)
         part = lobes.take(stuck)
@@ -399,16 +409,28 @@ def refine_capture_normals(spec, maps_dir, fit: ShadingFit, *, srgb: bool, chunk
         per_pixel, used[part] = residuals(ob, n, albedo, lobes)
         rms[part] = np.sqrt(per_pixel / np.maximum(used[part], 1))
         result[part] = n
-    scale = 1.4826 * float(np.median(rms[used > 0])) if (used > 0).any() else 0.0
-    stuck = np.flatnonzero((used > 0) & (rms > 2.0 * scale))
-    for begin in range(0, stuck.size, int(chunk)):
-        part = stuck[begin:begin + int(chunk)]
-        ob = pixels(part)
-        again, albedo = solve_pixels(ob, normals[part], rho[part], lobes, iterations=4, search=32.0,
-                                     tolerance=_STORED_TOLERANCE)
-        per_pixel, count = residuals(ob, again, albedo, lobes)
-        # The search's result where it explains the pixel better than the first solve did.
-        better = np.sqrt(per_pixel / np.maximum(count, 1)) < rms[part]
-        result[part[better]] = again[better]
+    limit = 2.0 * noise_scale(rms[used > 0])
+    # Pixels still far off start again from the best of their neighbours' solved normals (the surface is
+    # continuous: most neighbours converged), the stored normal and the cap around it; those that still
+    # explain their photographs badly then try again from their neighbours' (some just fixed) and a cap
+    # twice as wide (a steep facet whose photometric-stereo normal is bent by more than 30°).
+    stuck = np.flatnonzero((used > 0) & (rms > limit))
+    for search in (32.0, 64.0):
+        flat = np.full((rows * cols, 3), np.nan, np.float32)
+        flat[index] = result
+        image = np.pad(flat.reshape(rows, cols, 3), ((1, 1), (1, 1), (0, 0)), constant_values=np.nan)
+        for begin in range(0, stuck.size, int(chunk)):
+            part = stuck[begin:begin + int(chunk)]
+            r, c = np.divmod(index[part], cols)
+            around = [image[r + 1 + dr, c + 1 + dc] for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
+            ob = pixels(part)
+            again, albedo = solve_pixels(ob, normals[part], rho[part], lobes, iterations=4, search=search,
+                                         starts=around, tolerance=_STORED_TOLERANCE)
+            per_pixel, count = residuals(ob, again, albedo, lobes)
+            # The search's result where it explains the pixel better than the first solve did.
+            again_rms = np.sqrt(per_pixel / np.maximum(count, 1))
+            better = again_rms < rms[part]
+            result[part[better]], rms[part[better]] = again[better], again_rms[better]
+        stuck = stuck[rms[stuck] > limit]
     refined[index] = result
     return refined.reshape(rows, cols, 3)

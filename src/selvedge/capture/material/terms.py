@@ -173,7 +173,7 @@ class Terms:
 
 
 def _exponent_rates(m, a):
-    """m_t (the power along t) and its derivatives by m and by a, elementwise (see the module's model)."""
+    """m_t (the power along t) and its derivatives by m and by a, elementwise (the package's model)."""
     alpha = np.sqrt(2.0 / (m + 2.0))
     alpha_t = alpha + (1.0 - alpha) * a * a
     m_t = 2.0 / (alpha_t * alpha_t) - 2.0
