@@ -6,11 +6,13 @@
 // the normals are drawn with their RGB as stored and alpha 1; gloss and height are each drawn as their
 // own opaque greyscale image. The normals are read exactly as stored (no premultiplied alpha, which
 // would round their RGB away under a low gloss): a PNG by `pngDecode.ts`, any other file through a
-// WebGL texture read back; gloss and height (opaque files, or the alpha alone) through a 2D canvas,
-// exact for them — no GPU context for a PNG. The result is drawn in a canvas and shown as an <img> of
-// it (a PNG blob): like the albedo's, a plain image to the page.
+// WebGL texture read back; gloss and height (opaque files, or the alpha alone) the same way while small,
+// else through a 2D canvas, exact for them. The result is encoded as a PNG here (`pngEncode.ts`) and
+// shown as an <img> of it: like the albedo's, a plain image to the page. For PNG maps of up to a
+// megapixel, no GPU context is made on the way (the 3D view is using the GPU process).
 
 import { decodePng } from '../viewer/loading/pngDecode.js';
+import { encodePng } from '../viewer/loading/pngEncode.js';
 import type { FileLink, SampleRecord } from '../viewer/loading/sampleMaps.js';
 import { el, formatNumber } from './dom.js';
 
@@ -29,11 +31,8 @@ const MAPS: [ MapKind, Source[], string ][] = [
 	[ 'gloss', [ { role: 'map/gloss', transform: 'grey-red' }, { role: 'web/normal', transform: 'grey-alpha' } ], 'Gloss (glossy is light)' ],
 ];
 
-/**
- * The previews' canvases are kept in memory (`willReadFrequently`): one the GPU drew would go through the
- * GPU process, which on a software renderer is drawing the 3D view.
- */
-const CPU_CANVAS: CanvasRenderingContext2DSettings = { willReadFrequently: true };
+/** Up to this many texels a gloss or height PNG is decoded on the page (a few ms), not by the browser. */
+const DECODE_HERE_TEXELS = 1024 * 1024;
 
 /** Longest side of a preview's pixels: the figure is ~10 rem wide; twice that covers a 2× screen. */
 const PREVIEW_PX = 256;
@@ -97,34 +96,45 @@ async function drawPreview( file: FileLink, transform: Transform ): Promise<Blob
 	const scale = longest > PREVIEW_PX ? PREVIEW_PX / longest : 1;
 	const pixels = await readPixels( bytes, transform, scale, file );
 	applyTransform( pixels.data, transform );
-	let canvas = canvasOf( pixels );
-	if ( Math.max( pixels.width, pixels.height ) > PREVIEW_PX ) {
-
-		// Decoded at full size (a PNG read here): drawn smaller, opaque now, so the canvas keeps its values.
-		const shrink = PREVIEW_PX / Math.max( pixels.width, pixels.height );
-		const small = document.createElement( 'canvas' );
-		small.width = Math.max( 1, Math.round( pixels.width * shrink ) );
-		small.height = Math.max( 1, Math.round( pixels.height * shrink ) );
-		const context = small.getContext( '2d', CPU_CANVAS )!;
-		context.imageSmoothingQuality = 'medium';
-		context.drawImage( canvas, 0, 0, small.width, small.height );
-		canvas = small;
-
-	}
-
-	return await new Promise<Blob>( ( resolve, reject ) => canvas.toBlob(
-		( blob ) => ( blob ? resolve( blob ) : reject( new Error( 'the preview could not be encoded' ) ) ), 'image/png' ) );
+	// Encoded here, not by a canvas: Chromium backs a 2D canvas with a GPU context, which waits on the GPU
+	// process the 3D view is using.
+	const shown = shrink( pixels, PREVIEW_PX );
+	return new Blob( [ await encodePng( shown.data, shown.width, shown.height ) as Uint8Array<ArrayBuffer> ], { type: 'image/png' } );
 
 }
 
-function canvasOf( pixels: ImageData ): HTMLCanvasElement {
+interface Pixels { data: Uint8ClampedArray; width: number; height: number }
 
-	const canvas = document.createElement( 'canvas' );
-	canvas.width = pixels.width;
-	canvas.height = pixels.height;
-	// Opaque pixels (after the transform): the canvas's premultiplied store keeps every value.
-	canvas.getContext( '2d', CPU_CANVAS )!.putImageData( pixels, 0, 0 );
-	return canvas;
+/** The pixels at most `longest` on their longer side: each one the mean of the pixels it covers. */
+export function shrink( pixels: Pixels, longest: number ): Pixels {
+
+	const { width, height, data } = pixels;
+	if ( Math.max( width, height ) <= longest ) return pixels;
+	const factor = longest / Math.max( width, height );
+	const tw = Math.max( 1, Math.round( width * factor ) ), th = Math.max( 1, Math.round( height * factor ) );
+	const out = new Uint8ClampedArray( tw * th * 4 );
+	for ( let y = 0; y < th; y ++ ) {
+
+		const y0 = Math.floor( y * height / th ), y1 = Math.max( y0 + 1, Math.floor( ( y + 1 ) * height / th ) );
+		for ( let x = 0; x < tw; x ++ ) {
+
+			const x0 = Math.floor( x * width / tw ), x1 = Math.max( x0 + 1, Math.floor( ( x + 1 ) * width / tw ) );
+			let r = 0, g = 0, b = 0, a = 0;
+			for ( let v = y0; v < y1; v ++ ) for ( let u = x0; u < x1; u ++ ) {
+
+				const i = ( v * width + u ) * 4;
+				r += data[ i ]; g += data[ i + 1 ]; b += data[ i + 2 ]; a += data[ i + 3 ];
+
+			}
+
+			const n = ( y1 - y0 ) * ( x1 - x0 ), o = ( y * tw + x ) * 4;
+			out[ o ] = r / n; out[ o + 1 ] = g / n; out[ o + 2 ] = b / n; out[ o + 3 ] = a / n;
+
+		}
+
+	}
+
+	return { data: out, width: tw, height: th };
 
 }
 
@@ -149,15 +159,19 @@ export function applyTransform( data: Uint8ClampedArray, transform: Transform ):
 /**
  * A file's RGBA exactly as stored, top row first (already at `scale` where the browser decodes it).
  * Where the RGB under a low alpha is what is shown (the normal map: `'opaque'`), a PNG is decoded here
- * (`pngDecode.ts`: no premultiplication, no GPU context), any other file read through a WebGL texture;
- * else (gloss and height from opaque files, or alpha alone) a 2D canvas is exact.
+ * (`pngDecode.ts`: no premultiplication, no GPU context), any other file read through a WebGL texture.
+ * Gloss and height (opaque files, or the alpha alone) are decoded here too while they are small; a
+ * larger one is shrunk while the browser decodes it and read through a 2D canvas (exact for them) —
+ * which may wait on the GPU process for the decoded bitmap.
  */
-async function readPixels( bytes: Uint8Array, transform: Transform, scale: number, file: FileLink ): Promise<ImageData> {
+async function readPixels( bytes: Uint8Array, transform: Transform, scale: number, file: FileLink ): Promise<Pixels> {
 
-	if ( transform === 'opaque' ) {
+	// Decoded here: the normal map whatever its size (its RGB under alpha), others while that is cheap.
+	const texels = ( file.width ?? Infinity ) * ( file.height ?? Infinity );
+	if ( transform === 'opaque' || texels <= DECODE_HERE_TEXELS ) {
 
 		const png = await decodePng( bytes );
-		if ( png ) return new ImageData( new Uint8ClampedArray( png.data.buffer as ArrayBuffer, png.data.byteOffset, png.data.length ), png.width, png.height );
+		if ( png ) return { data: new Uint8ClampedArray( png.data.buffer, png.data.byteOffset, png.data.length ), width: png.width, height: png.height };
 
 	}
 
@@ -176,11 +190,11 @@ async function readPixels( bytes: Uint8Array, transform: Transform, scale: numbe
 
 		const { width, height } = bitmap;
 		const exact = transform === 'opaque' ? readWithWebGL( bitmap ) : null;
-		if ( exact ) return new ImageData( exact, width, height );
+		if ( exact ) return { data: exact, width, height };
 		const canvas = document.createElement( 'canvas' );
 		canvas.width = width;
 		canvas.height = height;
-		const context = canvas.getContext( '2d', CPU_CANVAS )!;
+		const context = canvas.getContext( '2d', { willReadFrequently: true } )!;
 		context.drawImage( bitmap, 0, 0 );
 		return context.getImageData( 0, 0, width, height );
 

@@ -2,7 +2,9 @@ import { deflateSync } from 'node:zlib';
 
 import { describe, expect, it } from 'vitest';
 
+import { shrink } from '../../src/sample/mapPreviews.js';
 import { decodePng, isPng } from '../../src/viewer/loading/pngDecode.js';
+import { encodePng as writePng } from '../../src/viewer/loading/pngEncode.js';
 import { random } from './helpers.js';
 
 const CHANNELS: Record<number, number> = { 0: 1, 2: 3, 4: 2, 6: 4 };
@@ -155,6 +157,39 @@ describe( 'decodePng', () => {
 		interlaced[ 8 + 8 + 12 ] = 1; // IHDR's interlace method
 		expect( await decodePng( interlaced ) ).toBeNull();
 		expect( await decodePng( png.subarray( 0, png.length - 20 ) ) ).toBeNull();
+
+	} );
+
+} );
+
+describe( 'encodePng', () => {
+
+	it( 'writes RGBA exactly, transparent texels included, as decodePng (and zlib) read it back', async () => {
+
+		const rnd = random( 7 );
+		const width = 17, height = 5;
+		const rgba = Uint8Array.from( { length: width * height * 4 }, () => Math.floor( rnd() * 256 ) );
+		const png = await writePng( rgba, width, height );
+		expect( isPng( png ) ).toBe( true );
+		const image = await decodePng( png );
+		expect( [ image!.width, image!.height ] ).toEqual( [ width, height ] );
+		expect( Array.from( image!.data ) ).toEqual( Array.from( rgba ) );
+
+	} );
+
+} );
+
+describe( 'shrink (map previews)', () => {
+
+	it( 'averages the pixels each output pixel covers, and leaves a small picture as it is', () => {
+
+		const data = new Uint8ClampedArray( 4 * 2 * 4 );
+		for ( let x = 0; x < 4; x ++ ) for ( let y = 0; y < 2; y ++ ) data.set( [ x * 60, y * 100, 7, 255 ], ( y * 4 + x ) * 4 );
+		const small = shrink( { data, width: 4, height: 2 }, 2 );
+		expect( [ small.width, small.height ] ).toEqual( [ 2, 1 ] );
+		expect( Array.from( small.data ) ).toEqual( [ 30, 50, 7, 255, 150, 50, 7, 255 ] );
+		const same = { data, width: 4, height: 2 };
+		expect( shrink( same, 4 ) ).toBe( same );
 
 	} );
 
