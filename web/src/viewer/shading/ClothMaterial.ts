@@ -1,9 +1,8 @@
-import { Color, DoubleSide, MeshPhysicalMaterial, Texture } from 'three';
+import { Color, DoubleSide, MeshPhysicalMaterial, Texture, Vector2, Vector3, type WebGLProgramParametersWithUniforms } from 'three';
 
-import { filteredDiffuse } from './filteredDiffuse.js';
+import { CLOTH_FRAGMENT_SHADER } from './clothShader.js';
 import type { ShadingParams } from './fittedMaterial.js';
-import { biasedMapSamples } from './mapLodBias.js';
-import { NORMAL_VARIANCE_GLSL } from './normalVariance.js';
+import { canEncodeSRGBFast } from './srgbOutput.js';
 
 export interface ClothMaterialOptions {
 	albedoMap?: Texture | null;
@@ -24,7 +23,13 @@ export interface ClothMaterialOptions {
  * fibres), the albedo as base colour with its alpha trimming the surface, the normal map in the
  * geometry's tangent frame, and the roughness modulated by the gloss map that rides in the normal
  * map's alpha (so no extra texture is fetched or uploaded), then widened by the normal map's filtered
- * variance (specular anti-aliasing, as Filament does it: see `normalVariance.ts`).
+ * variance (specular anti-aliasing, as Filament does it: see `normalVariance.ts`); far away, the diffuse
+ * and the sheen are those of the relief's spread of normals (`clothShader.ts`).
+ *
+ * The parameters are the physical material's own (roughness, specularIntensity, ior, specularColor,
+ * sheen, sheenColor, sheenRoughness, anisotropy, anisotropyRotation, map, normalMap, normalScale), but
+ * the fragment shader is `clothShader.ts`: the physical model as it applies to what the viewer draws,
+ * each map read once. What is constant over the surface is computed here before each draw.
  */
 export class ClothMaterial extends MeshPhysicalMaterial {
 
@@ -36,6 +41,14 @@ export class ClothMaterial extends MeshPhysicalMaterial {
 	/** The LOD biases the albedo and normal maps are sampled with (see `mapLodBias.ts`). */
 	readonly albedoLodBias = { value: 0 };
 	readonly normalLodBias = { value: 0 };
+
+	/** Per-material constants of the shader, recomputed from the parameters before each draw. */
+	private readonly derived = {
+		specularF0: { value: new Vector3() },
+		sheenLobe: { value: new Vector2() },
+		sheenAlbedoFit: { value: new Vector2() },
+		sheenMax: { value: 0 },
+	};
 
 	constructor( options: ClothMaterialOptions = {} ) {
 
@@ -52,6 +65,7 @@ export class ClothMaterial extends MeshPhysicalMaterial {
 			alphaTest: 0.5,
 		} );
 		this.glossUniform = { value: options.glossEffect ?? 0.55 };
+		this.updateDerived();
 
 	}
 
@@ -69,32 +83,60 @@ export class ClothMaterial extends MeshPhysicalMaterial {
 		this.sheen = params.sheen;
 		this.sheenColor.setRGB( params.sheenColor[ 0 ], params.sheenColor[ 1 ], params.sheenColor[ 2 ] );
 		this.sheenRoughness = params.sheenRoughness;
+		this.updateDerived();
 		return this;
 
 	}
 
-	override onBeforeCompile( shader: { uniforms: Record<string, { value: unknown }>; fragmentShader: string } ): void {
+	/**
+	 * The shader's per-material constants from the parameters as they are now (whoever set them):
+	 * F0, Charlie's normalisation and exponent, the sheen albedo fit's coefficients (Estevez and Kulla
+	 * 2017, as three's IBLSheenBRDF) and the sheen colour's largest component. No allocation.
+	 */
+	updateDerived(): void {
+
+		const { specularF0, sheenLobe, sheenAlbedoFit, sheenMax } = this.derived;
+		const reflectance = ( ( this.ior - 1 ) / ( this.ior + 1 ) ) ** 2;
+		const c = this.specularColor;
+		specularF0.value.set(
+			Math.min( reflectance * c.r, 1 ) * this.specularIntensity,
+			Math.min( reflectance * c.g, 1 ) * this.specularIntensity,
+			Math.min( reflectance * c.b, 1 ) * this.specularIntensity,
+		);
+		const r = Math.min( Math.max( this.sheenRoughness, 0.0001 ), 1 );
+		const inverseAlpha = 1 / ( r * r );
+		sheenLobe.value.set( ( 2 + inverseAlpha ) / ( 2 * Math.PI ), 0.5 * inverseAlpha );
+		const r2 = r * r, rInv = 1 / ( r + 0.1 );
+		sheenAlbedoFit.value.set( // in log2 units: the shader takes exp2
+			( - 1.9362 + 1.0678 * r + 0.4573 * r2 - 0.8469 * rInv ) * Math.LOG2E,
+			( - 0.6014 + 0.5538 * r - 0.4670 * r2 - 0.1255 * rInv ) * Math.LOG2E,
+		);
+		// three's sheenColor uniform is the colour times the sheen weight.
+		const s = this.sheenColor;
+		sheenMax.value = Math.max( s.r, s.g, s.b ) * this.sheen;
+
+	}
+
+	override onBeforeRender(): void {
+
+		this.updateDerived();
+
+	}
+
+	override onBeforeCompile( shader: WebGLProgramParametersWithUniforms ): void {
 
 		shader.uniforms.glossEffect = this.glossUniform;
 		shader.uniforms.albedoLodBias = this.albedoLodBias;
 		shader.uniforms.normalLodBias = this.normalLodBias;
-		shader.fragmentShader = 'uniform float glossEffect;\n' + NORMAL_VARIANCE_GLSL + shader.fragmentShader.replace(
-			'#include <roughnessmap_fragment>',
-			`float roughnessFactor = roughness;
-			#ifdef USE_NORMALMAP
-				vec4 normalTexel = texture2D( normalMap, vNormalMapUv );
-				roughnessFactor *= 1.0 - glossEffect * normalTexel.a;
-				// The normals' spread under the pixel (the filtered normal's lost length) as roughness.
-				roughnessFactor = varianceRoughness( roughnessFactor, normalTexel.xyz * 2.0 - 1.0 );
-			#endif`,
-		);
-		shader.fragmentShader = biasedMapSamples( filteredDiffuse( shader.fragmentShader ) );
+		Object.assign( shader.uniforms, this.derived );
+		// The output encoding is part of three's program key, so the define follows it.
+		shader.fragmentShader = ( canEncodeSRGBFast( shader.outputColorSpace ) ? '#define FAST_SRGB_OUTPUT\n' : '' ) + CLOTH_FRAGMENT_SHADER;
 
 	}
 
 	override customProgramCacheKey(): string {
 
-		return 'selvedge-cloth-variance-bias';
+		return 'selvedge-cloth-shader';
 
 	}
 

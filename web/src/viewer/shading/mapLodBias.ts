@@ -1,4 +1,4 @@
-import { ShaderChunk, type Texture } from 'three';
+import type { Texture } from 'three';
 
 // The LOD bias every material samples the maps with: the one their mip levels were built for. The
 // CPU-built levels (`loading/normalMips.ts`) are Gaussians made to be read half a level finer than the
@@ -18,31 +18,5 @@ export function lodBiasOf( texture: Texture | null | undefined ): number {
 
 	const bias = texture?.userData.lodBias as number | undefined;
 	return typeof bias === 'number' ? bias : 0;
-
-}
-
-const CHUNKS = [ 'map_fragment', 'normal_fragment_maps' ] as const;
-const MAP_SAMPLE = 'texture2D( map, vMapUv )';
-const NORMAL_SAMPLE = 'texture2D( normalMap, vNormalMapUv )';
-
-/**
- * Patches a three.js built-in material's fragment shader (in onBeforeCompile, after any other patch
- * that samples the maps) so its albedo and normal maps are sampled with `albedoLodBias` and
- * `normalLodBias`: expands the two chunks that sample them and biases every such sample.
- */
-export function biasedMapSamples( fragmentShader: string ): string {
-
-	let shader = fragmentShader;
-	for ( const name of CHUNKS ) {
-
-		const chunk = ShaderChunk[ name ];
-		if ( ! chunk.includes( name === 'map_fragment' ? MAP_SAMPLE : NORMAL_SAMPLE ) ) throw new Error( `three.js changed ${ name }: update mapLodBias.ts` );
-		shader = shader.replace( `#include <${ name }>`, chunk );
-
-	}
-
-	return MAP_LOD_BIAS_GLSL + shader
-		.replaceAll( MAP_SAMPLE, 'texture2D( map, vMapUv, albedoLodBias )' )
-		.replaceAll( NORMAL_SAMPLE, 'texture2D( normalMap, vNormalMapUv, normalLodBias )' );
 
 }

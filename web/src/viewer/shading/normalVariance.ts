@@ -14,7 +14,8 @@
 // count as one.
 
 /** `float normalLength( vec3 n )`, `float toksvigFactor( vec3 n, float power )`,
- * `float varianceRoughness( float perceptualRoughness, vec3 n )` (n: a filtered, decoded tangent normal). */
+ * `float varianceRoughnessOf( float perceptualRoughness, float variance )` (n: a filtered, decoded tangent
+ * normal; variance: σ² = (1 − |n̄|) / |n̄| from its `normalLength`). */
 export const NORMAL_VARIANCE_GLSL = /* glsl */`
 	float normalLength( vec3 filteredNormal ) {
 
@@ -29,10 +30,8 @@ export const NORMAL_VARIANCE_GLSL = /* glsl */`
 
 	}
 
-	float varianceRoughness( float perceptualRoughness, vec3 filteredNormal ) {
+	float varianceRoughnessOf( float perceptualRoughness, float variance ) {
 
-		float len = normalLength( filteredNormal );
-		float variance = ( 1.0 - len ) / len;
 		float alpha = perceptualRoughness * perceptualRoughness;
 		// Filament caps the added kernel roughness (0.18) so a noisy map does not turn to chalk.
 		float alpha2 = clamp( alpha * alpha + min( 2.0 * variance, 0.18 ), 0.0, 1.0 );
