@@ -3,7 +3,8 @@
 What the issue asks, in headless Chromium with software GL (ANGLE on SwiftShader), on the mannequin
 model, for the viewer (``/samples/{id}?model=mannequin&spin=model``, shading classic and cloth) and,
 in the same run, a plain three.js scene with the same geometry and a standard normal-mapped
-material (``/bench.html``, web/src/bench/plainScene.ts):
+material (``/bench.html``, web/src/bench/plainScene.ts: the issue's baseline) and the same scene with
+three.js's physical material and a sheen lobe, the cloth shading's model (``&material=physical-sheen``):
 
 * navigation → first rendered frame: the ``selvedge:first-frame`` performance mark (and the viewer's
   ``selvedge:full-resolution``), first visit in a fresh browser (cold HTTP, code and shader caches)
@@ -85,6 +86,10 @@ ALLOC_VIEWPORT = {"width": 320, "height": 180}
 PAGES = {
     "baseline": {"label": "plain three.js (MeshStandardMaterial)",
                  "path": "/bench.html?sample={id}&model=mannequin&spin=model", "state": "bench"},
+    # The cloth shading's model as three.js draws it: MeshPhysicalMaterial with a sheen lobe, same maps.
+    "physical-sheen": {"label": "plain three.js (MeshPhysicalMaterial + sheen)",
+                       "path": "/bench.html?sample={id}&model=mannequin&spin=model&material=physical-sheen",
+                       "state": "bench"},
     "classic": {"label": "viewer, shading=classic",
                 "path": "/samples/{id}?model=mannequin&spin=model&shading=classic&panel=off", "state": "viewer"},
     "cloth": {"label": "viewer, shading=cloth",
@@ -96,6 +101,8 @@ PAGES = {
                      "state": "bench"},
 }
 VIEWER_PAGES = ("classic", "cloth")
+#: The plain three.js pages, each a baseline the viewer's pages are compared with.
+BASELINE_PAGES = ("baseline", "physical-sheen")
 
 
 def log(message: str) -> None:
@@ -873,6 +880,20 @@ def _own_code_verdict(steady: dict) -> str:
             + ", ".join(sorted({s["stack"].split(" ← ")[0] for s in opt["app_sites"] if s["recurring"]})) + ")")
 
 
+#: What each baseline is called next to a ratio to it.
+BASELINE_SHORT = {"baseline": "standard", "physical-sheen": "physical + sheen"}
+#: The issue's target: the viewer's frame interval within this factor of the standard baseline's.
+FRAME_TARGET = 1.2
+
+
+def _ratios(name: str, value: float | None, bases: dict[str, float | None]) -> str:
+    """" (1.43× standard, 1.05× physical + sheen)": a viewer page against every baseline measured, the
+    physical + sheen page against the standard one, nothing for the standard page."""
+    wanted = [] if name == "baseline" else ["baseline"] if name in BASELINE_PAGES else list(BASELINE_PAGES)
+    parts = [f"{value / bases[b]:.2f}× {BASELINE_SHORT[b]}" for b in wanted if value and bases.get(b)]
+    return f" ({', '.join(parts)})" if parts else ""
+
+
 def _summary(results: dict, labels: dict) -> list[str]:
     st = results.get("startup", {}).get("summary", {})
     steady = results.get("steady", {})
@@ -881,22 +902,31 @@ def _summary(results: dict, labels: dict) -> list[str]:
     lines = ["## Summary", "", "| page | first frame (median) | frame interval (median) | GPU process CPU per frame "
              "| frame loop, optimised: all / own code (bytes per frame) | own code in the frame loop |",
              "|---|---:|---:|---:|---:|---|"]
-    base_ff = st.get("baseline", {}).get("cold", {}).get("first_frame_ms", {}).get("median")
-    base_fi = steady.get("baseline", {}).get("frames", {}).get("interval_ms", {}).get("median")
+    base = {b: {"ff": st.get(b, {}).get("cold", {}).get("first_frame_ms", {}).get("median"),
+                "fi": steady.get(b, {}).get("frames", {}).get("interval_ms", {}).get("median"),
+                "gpu": steady.get(b, {}).get("frames", {}).get("cpu_ms_per_frame", {}).get("gpu-process")}
+            for b in BASELINE_PAGES}
+    of = lambda key: {b: base[b][key] for b in BASELINE_PAGES}  # noqa: E731
+    verdicts = []
     for name in results["pages"]:
         ff = st.get(name, {}).get("cold", {}).get("first_frame_ms", {}).get("median")
         s = steady.get(name, {})
         fi = s.get("frames", {}).get("interval_ms", {}).get("median")
         gpu = s.get("frames", {}).get("cpu_ms_per_frame", {}).get("gpu-process")
         opt = s.get("heap_optimised")
-        rel = lambda v, b, name=name: f" ({v / b:.2f}×)" if name != "baseline" and v and b else ""  # noqa: E731
         alloc = (f"{opt['loop_bytes_per_frame']:,.0f} / "
                  f"{opt['by_category'].get('app', {}).get('recurring_bytes_per_frame', 0):,.0f}") if opt else "–"
-        lines.append(f"| {labels[name]} | {_ms(ff)} ms{rel(ff, base_ff)} | {_ms1(fi)} ms{rel(fi, base_fi)} | "
-                     f"{_ms(gpu)} ms | {alloc} | {_own_code_verdict(s) if s else '–'} |")
+        lines.append(f"| {labels[name]} | {_ms(ff)} ms{_ratios(name, ff, of('ff'))} | "
+                     f"{_ms1(fi)} ms{_ratios(name, fi, of('fi'))} | {_ms(gpu)} ms{_ratios(name, gpu, of('gpu'))} | "
+                     f"{alloc} | {_own_code_verdict(s) if s else '–'} |")
+        if name in VIEWER_PAGES and fi and base["baseline"]["fi"]:
+            ratio = fi / base["baseline"]["fi"]
+            verdicts.append(f"{name} {ratio:.2f}× ({'met' if ratio <= FRAME_TARGET else 'not met'})")
     lines.append("")
+    if verdicts:
+        lines += [f"Target: the viewer's frame interval within {FRAME_TARGET:g}× the standard page's, same pixel ratio "
+                  f"and maps — " + "; ".join(verdicts) + ".", ""]
     return lines
-
 
 
 def _heap_windows(steady: dict, pages, windows):
@@ -1036,7 +1066,10 @@ def render_markdown(results: dict) -> str:
         "baseline `/bench.html?sample={id}&model=mannequin` (web/src/bench/plainScene.ts): `WebGLRenderer` "
         "(antialias), the viewer's own mannequin geometry (`createCatalogueModel`), `MeshStandardMaterial` with the "
         "repeat tile as `map` (sRGB) and `normalMap` loaded with `TextureLoader`, one directional + one ambient light, "
-        "`setAnimationLoop` turning the model. Served by `selvedge serve` on loopback from the built front end.",
+        "`setAnimationLoop` turning the model; the second baseline (`&material=physical-sheen`) the same with "
+        "`MeshPhysicalMaterial` and a sheen lobe at the viewer's fixed cloth defaults (sheen 1, #999999, roughness "
+        "0.45), the model the cloth shading draws. Both at device pixel ratio 1, as the viewer. Served by "
+        "`selvedge serve` on loopback from the built front end.",
         "- **First frame** is the page's `selvedge:first-frame` performance mark (set right after the first "
         "`renderer.render()` with the textures in use; for the viewer that first frame may use small map levels, "
         "`selvedge:full-resolution` follows), relative to navigation start. The browser (`--use-angle=swiftshader`) "
@@ -1097,7 +1130,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--tier-frames", type=int,
                         help="frames animated with fast tiering before its heap window (default 120, quick 60)")
     parser.add_argument("--tier-timeout", type=float, help="at most this long, s (default 25, quick 15)")
-    parser.add_argument("--pages", default="baseline,classic,cloth", help="pages to measure (default all three)")
+    parser.add_argument("--pages", default="baseline,physical-sheen,classic,cloth",
+                        help="pages to measure (default all four: baseline, physical-sheen, classic, cloth)")
     parser.add_argument("--baseline-only", action="store_true", help="only the plain three.js page")
     parser.add_argument("--sample", help="sample id (default: the first by name with a repeat tile)")
     parser.add_argument("--web-dist", type=Path, help="built front end to serve (default the package's)")
@@ -1122,9 +1156,9 @@ def main(argv: list[str] | None = None) -> int:
     args.tier_timeout = args.tier_timeout or (15.0 if args.quick else 25.0)
     args.tier_frames = args.tier_frames or (60 if args.quick else 120)
     pages = ["baseline"] if args.baseline_only else [p.strip() for p in args.pages.split(",") if p.strip()]
-    unknown = [p for p in pages if p not in ("baseline", *VIEWER_PAGES)]
+    unknown = [p for p in pages if p not in (*BASELINE_PAGES, *VIEWER_PAGES)]
     if unknown:
-        parser.error(f"unknown pages {unknown}; choose from {['baseline', *VIEWER_PAGES]}")
+        parser.error(f"unknown pages {unknown}; choose from {[*BASELINE_PAGES, *VIEWER_PAGES]}")
 
     if not SELVEDGE.is_file():
         log(f"error: {SELVEDGE} not found; run make install")

@@ -1,14 +1,17 @@
 // The benchmark's baseline (bench/viewer/run.py): a plain three.js scene with the geometry the viewer
-// draws and a standard normal-mapped material — what "three.js out of the box" costs on this machine.
+// draws and a normal-mapped material — what "three.js out of the box" costs on this machine.
 //
-//   /bench.html?sample={id}&model=mannequin[&spin=model|none][&width=W&height=H]
+//   /bench.html?sample={id}&model=mannequin[&spin=model|none][&material=standard|physical-sheen][&width=W&height=H]
 //
 // width/height (CSS pixels) fix the canvas size, e.g. to the viewer's canvas on its page; by default
-// the canvas fills the window.
+// the canvas fills the window. material: `standard` (the default) is MeshStandardMaterial, the issue's
+// baseline; `physical-sheen` is MeshPhysicalMaterial with a sheen lobe at the viewer's fixed cloth
+// defaults (sheen 1, colour #999999, roughness 0.45), the model the cloth shading draws, as three.js
+// draws it, so the cloth shading can be compared with both.
 //
 // Nothing here is tuned: WebGLRenderer (antialias, as the viewer), TextureLoader (HTMLImageElement,
-// decoded when three uploads it), MeshStandardMaterial with `map` + `normalMap`, one directional and
-// one ambient light, and `renderer.setAnimationLoop` turning the model about y.
+// decoded when three uploads it), the material with `map` + `normalMap` (roughness 0.85, metalness 0),
+// one directional and one ambient light, and `renderer.setAnimationLoop` turning the model about y.
 //
 // Contract with the benchmark:
 // - `performance.mark( 'selvedge:first-frame' )` right after the first `renderer.render()`, which
@@ -24,6 +27,7 @@ import {
 	Color,
 	DirectionalLight,
 	Mesh,
+	MeshPhysicalMaterial,
 	MeshStandardMaterial,
 	NoColorSpace,
 	PerspectiveCamera,
@@ -55,6 +59,10 @@ export interface MaterialSource {
 	kind: 'tile' | 'web';
 }
 
+/** The baseline's materials (`?material=`). */
+export const BENCH_MATERIALS = [ 'standard', 'physical-sheen' ] as const;
+export type BenchMaterial = typeof BENCH_MATERIALS[ number ];
+
 export interface BenchState {
 	/** Frames rendered so far. */
 	frames: number;
@@ -64,6 +72,7 @@ export interface BenchState {
 	frameTimesCount: number;
 	sample: string | null;
 	model: ModelName;
+	material: BenchMaterial;
 	source: MaterialSource | null;
 	triangles: number;
 	error: string | null;
@@ -124,13 +133,16 @@ async function main( app: HTMLElement ): Promise<void> {
 	const modelParam = params.get( 'model' ) ?? 'mannequin';
 	const spin = ( params.get( 'spin' ) ?? 'model' ) !== 'none';
 	const model = ( MODEL_NAMES as readonly string[] ).includes( modelParam ) ? modelParam as ModelName : 'mannequin';
+	const materialParam = params.get( 'material' ) ?? 'standard';
+	const materialName = ( BENCH_MATERIALS as readonly string[] ).includes( materialParam ) ? materialParam as BenchMaterial : 'standard';
 	const fixedWidth = Number( params.get( 'width' ) ), fixedHeight = Number( params.get( 'height' ) );
 	const fixed = fixedWidth > 0 && fixedHeight > 0;
 	const width = (): number => fixed ? fixedWidth : window.innerWidth;
 	const height = (): number => fixed ? fixedHeight : window.innerHeight;
 
 	const state: BenchState = {
-		frames: 0, frameTimes: new Float64Array( RING ), frameTimesCount: 0, sample, model, source: null, triangles: 0, error: null,
+		frames: 0, frameTimes: new Float64Array( RING ), frameTimesCount: 0, sample, model, material: materialName, source: null,
+		triangles: 0, error: null,
 	};
 	window.benchScene = state;
 	document.body.dataset.bench = 'loading';
@@ -166,12 +178,15 @@ async function main( app: HTMLElement ): Promise<void> {
 	const loader = new TextureLoader();
 	const [ albedo, normal ] = await Promise.all( [ loader.loadAsync( source.albedoUrl ), loader.loadAsync( source.normalUrl ) ] );
 
-	const material = new MeshStandardMaterial( {
+	const maps = {
 		map: prepare( albedo, source.sizeMm, true ),
 		normalMap: prepare( normal, source.sizeMm, false ),
 		roughness: 0.85,
 		metalness: 0,
-	} );
+	};
+	const material = materialName === 'physical-sheen'
+		? new MeshPhysicalMaterial( { ...maps, sheen: 1, sheenColor: new Color( 0.6, 0.6, 0.6 ), sheenRoughness: 0.45 } )
+		: new MeshStandardMaterial( maps );
 	const mesh = new Mesh( geometry, material );
 	scene.add( mesh );
 
