@@ -115,10 +115,10 @@ describe( 'ClothMaterial', () => {
 		// three's IBLSheenBRDF at cos θ = 0.7, as exp2( a' cos θ + b' ).
 		const r = 0.45, rInv = 1 / ( r + 0.1 );
 		const a = - 1.9362 + 1.0678 * r + 0.4573 * r * r - 0.8469 * rInv, b = - 0.6014 + 0.5538 * r - 0.4670 * r * r - 0.1255 * rInv;
-		const fit = uniforms.sheenAlbedoFit.value as { x: number; y: number };
-		expect( 2 ** ( fit.x * 0.7 + fit.y ) ).toBeCloseTo( Math.exp( a * 0.7 + b ), 12 );
+		const albedo = uniforms.sheenAlbedo.value as { x: number; y: number; z: number };
+		expect( 2 ** ( albedo.x * 0.7 + albedo.y ) ).toBeCloseTo( Math.exp( a * 0.7 + b ), 12 );
 		// three's sheenColor uniform is sheenColor × sheen.
-		expect( uniforms.sheenMax.value ).toBeCloseTo( 0.6 * 0.5, 12 );
+		expect( albedo.z ).toBeCloseTo( 0.6 * 0.5, 12 );
 
 	} );
 

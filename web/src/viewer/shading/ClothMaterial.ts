@@ -42,12 +42,15 @@ export class ClothMaterial extends MeshPhysicalMaterial {
 	readonly albedoLodBias = { value: 0 };
 	readonly normalLodBias = { value: 0 };
 
-	/** Per-material constants of the shader, recomputed from the parameters before each draw. */
+	/**
+	 * Per-material constants of the shader, recomputed from the parameters before each draw. Vectors
+	 * only: their fields hold doubles in place, where a number in a uniform's `value` (a field that
+	 * also holds textures and vectors) would be a new heap number at every store.
+	 */
 	private readonly derived = {
 		specularF0: { value: new Vector3() },
 		sheenLobe: { value: new Vector2() },
-		sheenAlbedoFit: { value: new Vector2() },
-		sheenMax: { value: 0 },
+		sheenAlbedo: { value: new Vector3() },
 	};
 
 	constructor( options: ClothMaterialOptions = {} ) {
@@ -91,11 +94,12 @@ export class ClothMaterial extends MeshPhysicalMaterial {
 	/**
 	 * The shader's per-material constants from the parameters as they are now (whoever set them):
 	 * F0, Charlie's normalisation and exponent, the sheen albedo fit's coefficients (Estevez and Kulla
-	 * 2017, as three's IBLSheenBRDF) and the sheen colour's largest component. No allocation.
+	 * 2017, as three's IBLSheenBRDF) and the sheen colour's largest component. No allocation (once
+	 * optimised: interpreted code boxes every intermediate double).
 	 */
 	updateDerived(): void {
 
-		const { specularF0, sheenLobe, sheenAlbedoFit, sheenMax } = this.derived;
+		const { specularF0, sheenLobe, sheenAlbedo } = this.derived;
 		const reflectance = ( ( this.ior - 1 ) / ( this.ior + 1 ) ) ** 2;
 		const c = this.specularColor;
 		specularF0.value.set(
@@ -107,13 +111,13 @@ export class ClothMaterial extends MeshPhysicalMaterial {
 		const inverseAlpha = 1 / ( r * r );
 		sheenLobe.value.set( ( 2 + inverseAlpha ) / ( 2 * Math.PI ), 0.5 * inverseAlpha );
 		const r2 = r * r, rInv = 1 / ( r + 0.1 );
-		sheenAlbedoFit.value.set( // in log2 units: the shader takes exp2
-			( - 1.9362 + 1.0678 * r + 0.4573 * r2 - 0.8469 * rInv ) * Math.LOG2E,
-			( - 0.6014 + 0.5538 * r - 0.4670 * r2 - 0.1255 * rInv ) * Math.LOG2E,
-		);
 		// three's sheenColor uniform is the colour times the sheen weight.
 		const s = this.sheenColor;
-		sheenMax.value = Math.max( s.r, s.g, s.b ) * this.sheen;
+		sheenAlbedo.value.set( // the fit in log2 units (the shader takes exp2)
+			( - 1.9362 + 1.0678 * r + 0.4573 * r2 - 0.8469 * rInv ) * Math.LOG2E,
+			( - 0.6014 + 0.5538 * r - 0.4670 * r2 - 0.1255 * rInv ) * Math.LOG2E,
+			Math.max( s.r, s.g, s.b ) * this.sheen,
+		);
 
 	}
 

@@ -61,11 +61,11 @@ uniform vec3 specularF0;
 
 #ifdef USE_SHEEN
 	uniform vec3 sheenColor;
-	// Charlie's ( (2 + 1/α) / 2π, 1 / 2α ), α = sheenRoughness²; the sheen albedo fit exp( a cosθ + b )
-	// as ( a, b ) / ln 2 (for exp2); max3( sheenColor ).
+	// Charlie's ( (2 + 1/α) / 2π, 1 / 2α ), α = sheenRoughness². The sheen's directional albedo is
+	// exp2( sheenAlbedo.x cosθ + sheenAlbedo.y ) (three's fit exp( a cosθ + b ), over ln 2), and
+	// sheenAlbedo.z = max3( sheenColor ) of it is taken from the layers beneath.
 	uniform vec2 sheenLobe;
-	uniform vec2 sheenAlbedoFit;
-	uniform float sheenMax;
+	uniform vec3 sheenAlbedo;
 #endif
 
 #ifdef USE_ANISOTROPY
@@ -144,8 +144,8 @@ void clothDirect( const in IncidentLight light, const in ClothSurface surface, i
 		// at the view and light directions.
 		float sheenV = saturate( 1.0 / ( 4.0 * ( dotNL + dotNV - dotNL * dotNV ) ) );
 		sheenDirect += irradiance * sheenColor * ( filteredSheenD( sheenLobe, dotNH, surface.slopeVariance ) * sheenV );
-		float sheenAlbedoL = saturate( exp2( sheenAlbedoFit.x * dotNL + sheenAlbedoFit.y ) );
-		irradiance *= 1.0 - sheenMax * max( surface.sheenAlbedoV, sheenAlbedoL );
+		float sheenAlbedoL = saturate( exp2( sheenAlbedo.x * dotNL + sheenAlbedo.y ) );
+		irradiance *= 1.0 - sheenAlbedo.z * max( surface.sheenAlbedoV, sheenAlbedoL );
 
 	#endif
 
@@ -256,7 +256,7 @@ void main() {
 	surface.specularCompensation = 1.0 + specularF0 * ( 1.0 / ( dfg.x + dfg.y ) - 1.0 );
 
 	#ifdef USE_SHEEN
-		surface.sheenAlbedoV = saturate( exp2( sheenAlbedoFit.x * surface.dotNV + sheenAlbedoFit.y ) );
+		surface.sheenAlbedoV = saturate( exp2( sheenAlbedo.x * surface.dotNV + sheenAlbedo.y ) );
 	#else
 		surface.sheenAlbedoV = 0.0;
 	#endif
@@ -333,7 +333,7 @@ void main() {
 
 	#ifdef USE_SHEEN
 		outgoingLight += sheenDirect + irradiance * sheenColor * ( surface.sheenAlbedoV * RECIPROCAL_PI );
-		indirectDiffuse *= 1.0 - sheenMax * surface.sheenAlbedoV;
+		indirectDiffuse *= 1.0 - sheenAlbedo.z * surface.sheenAlbedoV;
 	#endif
 
 	outgoingLight += indirectDiffuse;
