@@ -85,6 +85,7 @@ $(VEGETA_STAMP):
 	@touch $@
 
 # Benchmarks (not part of `make test`): the capture engine, its solvers, light calibration and real-rig figures,
+# the measured material's fit and re-solve,
 # the catalogue service, the 3D viewer, the exports, the catalogue page.
 # Each exits non-zero when it misses a target or cannot run; all run, and the target fails if any did.
 bench: install bench-tools
@@ -93,6 +94,7 @@ bench: install bench-tools
 	$(PY) bench/solvers/run.py || status=1; \
 	$(PY) bench/calibration/run.py || status=1; \
 	$(PY) bench/rigs/run.py || status=1; \
+	$(PY) bench/material/timing.py || status=1; \
 	$(PY) bench/catalogue/run.py || status=1; \
 	$(PY) bench/viewer/run.py || status=1; \
 	$(PY) bench/interchange/run.py || status=1; \

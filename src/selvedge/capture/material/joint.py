@@ -3,10 +3,13 @@
 Lobes fitted on normals a highlight has bent are far off (a broad lobe fits highlights seen in the wrong
 place), and normals refined under such lobes stay bent.  :func:`joint_fit` therefore (1) asks whether
 there is anything beyond Lambert at all; (2) judges the lobe shapes of a coarse grid by what the whole
-model leaves once a subset of pixels has had its normals and albedo re-solved under each (all shapes in
-one batch: the subset's pixels repeated once per shape); (3) from the best shape runs Levenberg–Marquardt
-over every unknown at once (:func:`joint_lm`); (4) keeps each lobe only if the joint model with it beats
-the joint model without it; (5) re-fits the weights by variable projection at the refined normals.
+model leaves once a subset of pixels has had its normals and albedo re-solved under each, coarse to fine
+(every shape on 100 pixels of the channels' mean, the best few on 400 in colour; the shapes of a step in
+one batch, the subset's pixels repeated once per shape); (3) from the best shape runs Levenberg–Marquardt
+over every unknown at once (:func:`joint_lm`; first on a quarter of the pixels, :func:`_staged_lm`), the
+pixels it leaves far off searched again (:func:`~selvedge.capture.material.refine.solve_stuck`); (4)
+keeps each lobe only if the joint model with it beats the joint model without it, solved the same way;
+(5) re-fits the weights by variable projection at the refined normals.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ from selvedge.capture.material.terms import Lobes, evaluate, unit
 #: Fewest pixels the coarse stage of Levenberg–Marquardt runs on (see _staged_lm).
 _LM_COARSE = 500
 #: Shapes of the coarse step of the shape search judged again on all the search's pixels.
-_KEEP = 4
+_KEEP = 3
 #: Lobe shapes the joint fit tries first: (Blinn-Phong power, anisotropy strength, angle, sheen roughness).
 SHAPES = [(m, a, angle, r) for m in (10.0, 30.0, 100.0)
           for a, angle in ((0.0, 0.0), (0.6, 0.0), (0.6, 45.0), (0.6, 90.0), (0.6, 135.0)) for r in (0.35, 0.8)]

@@ -6,6 +6,13 @@ and since the albedo enters linearly and alike in every channel, its block of th
 diagonal and is eliminated in closed form (a Schur complement), leaving one 2×2 solve per pixel — no
 per-pixel loop and no batched LU.  A pixel stops once its step is below ``tolerance`` or fails to lower
 its cost (it would take the same step again), so later iterations only touch the pixels still moving.
+
+Where a strong lobe moves between lights a pixel's cost has several minima, and Gauss–Newton from
+photometric stereo's normal (bent by the lobes) can end in the wrong one.  :func:`solve_pixels` can start
+each pixel from the best of a cap of normals; :func:`solve_stuck` searches only the pixels left far off;
+:func:`refine_capture_normals`, for a whole image, starts every pixel from its normal turned as the fit's
+solved look-alikes turned (:func:`predicted_starts`), and gives the few left far off their neighbours'
+solutions and the cap.
 """
 
 from __future__ import annotations
