@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import sys
 import tempfile
@@ -54,6 +55,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=int, default=256)
     args = parser.parse_args()
+    load = os.getloadavg()[0]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(tmp)
@@ -89,7 +91,8 @@ def main() -> None:
                      f"| {r['photos_fitted_lower']} of {r['photos']} |")
     fit_s = [r["fit_s"] for r in rows]
     refine_s = [r["refine_s"] for r in rows]
-    lines += ["", f"Time per swatch ({args.size}², one run each, wall clock): fit {min(fit_s):.2f}–{max(fit_s):.2f} s, "
+    lines += ["", f"Time per swatch ({args.size}², one run each, wall clock, load average {load:.1f} at the start): "
+              f"fit {min(fit_s):.2f}–{max(fit_s):.2f} s, "
               f"re-solving every pixel's normal {min(refine_s):.2f}–{max(refine_s):.2f} s; against a floor, at 256² "
               "and 512², in [timing.md](timing.md) (`bench/material/timing.py`).", ""]
     (HERE / "results.md").write_text("\n".join(lines) + "\n")
