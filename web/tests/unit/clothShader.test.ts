@@ -23,12 +23,13 @@ const count = ( text: string, pattern: RegExp ): number => ( text.match( pattern
 
 describe( 'the cloth shader', () => {
 
-	it( 'includes only chunks three has and reads each map once, and no DFG table', () => {
+	it( 'includes only chunks three has and reads each map and the DFG table once', () => {
 
 		const shader = resolved( CLOTH_FRAGMENT_SHADER );
 		expect( count( shader, /texture2D\(\s*map\s*,/g ) ).toBe( 1 );
 		expect( count( shader, /texture2D\(\s*normalMap\s*,/g ) ).toBe( 1 );
-		expect( shader ).not.toMatch( /dfgLUT|envMap|RE_IndirectSpecular/ );
+		expect( count( shader, /texture2D\(\s*dfgLUT\s*,/g ) ).toBe( 1 );
+		expect( shader ).not.toMatch( /envMap|RE_IndirectSpecular/ );
 
 	} );
 

@@ -6,26 +6,26 @@ import { FAST_SRGB_OUTPUT_GLSL } from './srgbOutput.js';
 // map, no shadows, a dielectric — written out for those cases instead of going through the physical
 // material's general pipeline. Software GL (SwiftShader) pays on the CPU for every texel fetched and every
 // instruction of every fragment, and that pipeline, with the patches the cloth needed, read the normal map
-// three times and the DFG table once, evaluated the indirect specular terms (zero without an environment
-// map) and recomputed the half vector, the Fresnel term and the sheen's albedo fit for each use. Here each
-// map is read once (the gloss and the normals' spread come from the texel the relief does), each quantity
-// is computed once, and what does not vary over the surface (F0, the sheen lobe's constants) comes from the
-// CPU (`ClothMaterial.updateDerived`).
+// three times, evaluated the indirect specular terms (zero without an environment map) and recomputed the
+// half vector, the Fresnel term and the sheen's albedo fit for each use. Here each map is read once (the
+// gloss and the normals' spread come from the texel the relief does), each quantity is computed once, and
+// what does not vary over the surface (F0, the sheen lobe's constants) comes from the CPU
+// (`ClothMaterial.updateDerived`).
 //
 // The terms are three.js r187's RE_Direct_Physical and RE_IndirectDiffuse_Physical, in the same order,
-// with the cloth's filtered-relief terms (`normalVariance.ts`, `filteredSheenD` below). Three
-// simplifications, none visible in 8-bit output:
-// - the DFG terms come from Karis's analytic fit instead of three's 16 × 16 table: they scale only the
-//   ambient diffuse, by 1 − F_ss − F_ms (a few per cent), and the direct specular, by 1 + F0 (1/E − 1)
-//   (≈ 1.002 at F0 ≈ 0.02), and the fit is within ~0.01 of the table;
+// with the cloth's filtered-relief terms (`normalVariance.ts`, `filteredSheenD` below), and three's DFG
+// table (one bilinear fetch; Karis's analytic fit would save about 5 % of the shader but is up to 0.4 off
+// the table's F0 scale and 0.09 off its bias, a few levels on rims where F90 is large). Two
+// simplifications, not visible in 8-bit output:
 // - the interpolated tangent and bitangent are not renormalised before the mapped normal is (between
 //   vertices they are shorter than one by ~θ²/8 for the small angle θ between neighbouring frames);
 // - the sRGB encoding is `sRGBOutputFast` (`srgbOutput.ts`) where the output is sRGB.
 //
-// Uniform names are the physical material's (three's WebGLMaterials fills them) plus the cloth's own
-// (`ClothMaterial`); the vertex shader is three's meshphysical one. Not drawn (the viewer uses none, and
-// the physical material's parameters for them are ignored): environment maps, light, AO, emissive and the
-// other extra maps, clearcoat, iridescence, transmission, received shadows, rect-area lights, metalness.
+// Uniform names are the physical material's (three's WebGLMaterials and WebGLRenderer fill them, dfgLUT
+// included) plus the cloth's own (`ClothMaterial`); the vertex shader is three's meshphysical one. Not
+// drawn (the viewer uses none, and the physical material's parameters for them are ignored): environment
+// maps, light, AO, emissive and the other extra maps, clearcoat, iridescence, transmission, received
+// shadows, rect-area lights, metalness.
 
 /** The Charlie sheen distribution evaluated over the relief's spread of normals (the far-away cloth). */
 export const FILTERED_SHEEN_GLSL = /* glsl */`
@@ -58,6 +58,8 @@ uniform float albedoLodBias;
 uniform float normalLodBias;
 // F0: three's min( ((ior − 1) / (ior + 1))² specularColor, 1 ) specularIntensity.
 uniform vec3 specularF0;
+// The split-sum DFG terms (F0 scale, bias) by perceptual roughness (u) and n·v (v).
+uniform sampler2D dfgLUT;
 
 #ifdef USE_SHEEN
 	uniform vec3 sheenColor;
@@ -91,18 +93,6 @@ varying vec3 vViewPosition;
 ${ NORMAL_VARIANCE_GLSL }
 ${ FILTERED_SHEEN_GLSL }
 ${ FAST_SRGB_OUTPUT_GLSL }
-
-// Karis's analytic fit of the split-sum DFG terms (F0 scale, bias) for a perceptual roughness
-// ("Physically Based Shading on Mobile", 2014): a few instructions instead of a filtered fetch.
-vec2 dfgApprox( float perceptualRoughness, float dotNV ) {
-
-	const vec4 c0 = vec4( - 1.0, - 0.0275, - 0.572, 0.022 );
-	const vec4 c1 = vec4( 1.0, 0.0425, 1.04, - 0.04 );
-	vec4 r = perceptualRoughness * c0 + c1;
-	float a004 = min( r.x * r.x, exp2( - 9.28 * dotNV ) ) * r.x + r.y;
-	return vec2( - 1.04, 1.04 ) * a004 + r.zw;
-
-}
 
 // What the light loop needs of the fragment, computed once.
 struct ClothSurface {
@@ -252,7 +242,7 @@ void main() {
 	perceptualRoughness = min( max( perceptualRoughness, 0.045 ) + geometryRoughness, 1.0 );
 	surface.alpha = perceptualRoughness * perceptualRoughness;
 
-	vec2 dfg = dfgApprox( perceptualRoughness, surface.dotNV );
+	vec2 dfg = texture2D( dfgLUT, vec2( perceptualRoughness, surface.dotNV ) ).rg;
 	surface.specularCompensation = 1.0 + specularF0 * ( 1.0 / ( dfg.x + dfg.y ) - 1.0 );
 
 	#ifdef USE_SHEEN
