@@ -28,7 +28,7 @@ describe( 'the cloth shader', () => {
 		const shader = resolved( CLOTH_FRAGMENT_SHADER );
 		expect( count( shader, /texture2D\(\s*map\s*,/g ) ).toBe( 1 );
 		expect( count( shader, /texture2D\(\s*normalMap\s*,/g ) ).toBe( 1 );
-		expect( count( shader, /texture2D\(\s*dfgLUT\s*,/g ) ).toBe( 1 );
+		expect( count( shader, /texture(2D|Lod)\(\s*dfgLUT\s*,/g ) ).toBe( 1 );
 		expect( shader ).not.toMatch( /envMap|RE_IndirectSpecular/ );
 
 	} );

@@ -242,7 +242,8 @@ void main() {
 	perceptualRoughness = min( max( perceptualRoughness, 0.045 ) + geometryRoughness, 1.0 );
 	surface.alpha = perceptualRoughness * perceptualRoughness;
 
-	vec2 dfg = texture2D( dfgLUT, vec2( perceptualRoughness, surface.dotNV ) ).rg;
+	// Level 0 given: the table has no mip levels, and an implicit level costs software GL the derivatives.
+	vec2 dfg = textureLod( dfgLUT, vec2( perceptualRoughness, surface.dotNV ), 0.0 ).rg;
 	surface.specularCompensation = 1.0 + specularF0 * ( 1.0 / ( dfg.x + dfg.y ) - 1.0 );
 
 	#ifdef USE_SHEEN
