@@ -120,6 +120,12 @@ describe( 'ClothMaterial', () => {
 		expect( 2 ** ( albedo.x * 0.7 + albedo.y ) ).toBeCloseTo( Math.exp( a * 0.7 + b ), 12 );
 		// three's sheenColor uniform is sheenColor × sheen.
 		expect( albedo.z ).toBeCloseTo( 0.6 * 0.5, 12 );
+		// three's anisotropyVector, strength (cos, sin) of the rotation, as a unit direction and the strength.
+		material.anisotropy = - 1.5;
+		material.anisotropyRotation = 0.4;
+		material.updateDerived();
+		const frame = uniforms.anisotropyFrame.value as { x: number; y: number; z: number };
+		expect( [ frame.x, frame.y, frame.z ] ).toEqual( [ - Math.cos( 0.4 ), - Math.sin( 0.4 ), 1 ] );
 
 	} );
 

@@ -51,6 +51,7 @@ export class ClothMaterial extends MeshPhysicalMaterial {
 		specularF0: { value: new Vector3() },
 		sheenLobe: { value: new Vector2() },
 		sheenAlbedo: { value: new Vector3() },
+		anisotropyFrame: { value: new Vector3( 1, 0, 0 ) },
 	};
 
 	constructor( options: ClothMaterialOptions = {} ) {
@@ -94,12 +95,12 @@ export class ClothMaterial extends MeshPhysicalMaterial {
 	/**
 	 * The shader's per-material constants from the parameters as they are now (whoever set them):
 	 * F0, Charlie's normalisation and exponent, the sheen albedo fit's coefficients (Estevez and Kulla
-	 * 2017, as three's IBLSheenBRDF) and the sheen colour's largest component. No allocation (once
-	 * optimised: interpreted code boxes every intermediate double).
+	 * 2017, as three's IBLSheenBRDF), the sheen colour's largest component and the anisotropy's direction
+	 * and strength. No allocation (once optimised: interpreted code boxes every intermediate double).
 	 */
 	updateDerived(): void {
 
-		const { specularF0, sheenLobe, sheenAlbedo } = this.derived;
+		const { specularF0, sheenLobe, sheenAlbedo, anisotropyFrame } = this.derived;
 		const reflectance = ( ( this.ior - 1 ) / ( this.ior + 1 ) ) ** 2;
 		const c = this.specularColor;
 		specularF0.value.set(
@@ -118,6 +119,19 @@ export class ClothMaterial extends MeshPhysicalMaterial {
 			( - 0.6014 + 0.5538 * r - 0.4670 * r2 - 0.1255 * rInv ) * Math.LOG2E,
 			Math.max( s.r, s.g, s.b ) * this.sheen,
 		);
+		// three's anisotropyVector, strength · (cos, sin) of the rotation, as a unit direction and the
+		// saturated strength (its shader normalises it for every fragment).
+		const strength = Math.abs( this.anisotropy );
+		if ( strength === 0 ) {
+
+			anisotropyFrame.value.set( 1, 0, 0 );
+
+		} else {
+
+			const scale = this.anisotropy / strength;
+			anisotropyFrame.value.set( scale * Math.cos( this.anisotropyRotation ), scale * Math.sin( this.anisotropyRotation ), Math.min( strength, 1 ) );
+
+		}
 
 	}
 

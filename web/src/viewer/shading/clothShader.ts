@@ -71,7 +71,8 @@ uniform sampler2D dfgLUT;
 #endif
 
 #ifdef USE_ANISOTROPY
-	uniform vec2 anisotropyVector;
+	// three's anisotropyVector as direction (xy, unit, in the tangent frame) and strength (z, saturated).
+	uniform vec3 anisotropyFrame;
 #endif
 
 varying vec3 vViewPosition;
@@ -253,12 +254,9 @@ void main() {
 	#endif
 
 	#ifdef USE_ANISOTROPY
-		// three's: strength and direction in the tangent frame; the roughness along the direction grows with it.
-		vec2 anisotropyV = anisotropyVector;
-		float anisotropy = length( anisotropyV );
-		anisotropyV = anisotropy == 0.0 ? vec2( 1.0, 0.0 ) : anisotropyV / anisotropy;
-		anisotropy = saturate( anisotropy );
-		surface.alphaT = mix( surface.alpha, 1.0, anisotropy * anisotropy );
+		// The roughness along the direction grows with the strength (three's).
+		vec2 anisotropyV = anisotropyFrame.xy;
+		surface.alphaT = mix( surface.alpha, 1.0, anisotropyFrame.z * anisotropyFrame.z );
 		surface.anisotropyT = tbn[ 0 ] * anisotropyV.x + tbn[ 1 ] * anisotropyV.y;
 		surface.anisotropyB = tbn[ 1 ] * anisotropyV.x - tbn[ 0 ] * anisotropyV.y;
 	#endif
