@@ -74,12 +74,12 @@ describe( 'the cloth shader', () => {
 
 	it( 'encodes sRGB as three does, to within a fiftieth of an 8-bit level', () => {
 
-		const [ c1, c2, c3, c4 ] = FAST_SRGB_COEFFICIENTS;
+		const [ c1, c2, c3, c4, c5 ] = FAST_SRGB_COEFFICIENTS;
 		const fast = ( x: number ): number => {
 
 			if ( x <= 0.0031308 ) return 12.92 * x;
-			const s1 = Math.sqrt( x ), s2 = Math.sqrt( s1 ), s3 = Math.sqrt( s2 );
-			return c1 * s1 + c2 * s2 + c3 * s3 + c4 * x;
+			const s1 = Math.sqrt( x ), s2 = Math.sqrt( s1 );
+			return c1 * s1 + c2 * s2 + c3 * s1 * s2 + c4 * x + c5;
 
 		};
 		const exact = ( x: number ): number => x <= 0.0031308 ? 12.92 * x : 1.055 * x ** ( 1 / 2.4 ) - 0.055;
