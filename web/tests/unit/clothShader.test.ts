@@ -23,12 +23,13 @@ const count = ( text: string, pattern: RegExp ): number => ( text.match( pattern
 
 describe( 'the cloth shader', () => {
 
-	it( 'includes only chunks three has and reads each map once, and no DFG table', () => {
+	it( 'includes only chunks three has and reads each map and the DFG table once', () => {
 
 		const shader = resolved( CLOTH_FRAGMENT_SHADER );
 		expect( count( shader, /texture2D\(\s*map\s*,/g ) ).toBe( 1 );
 		expect( count( shader, /texture2D\(\s*normalMap\s*,/g ) ).toBe( 1 );
-		expect( shader ).not.toMatch( /dfgLUT|envMap|RE_IndirectSpecular/ );
+		expect( count( shader, /texture(2D|Lod)\(\s*dfgLUT\s*,/g ) ).toBe( 1 );
+		expect( shader ).not.toMatch( /envMap|RE_IndirectSpecular/ );
 
 	} );
 
@@ -73,12 +74,12 @@ describe( 'the cloth shader', () => {
 
 	it( 'encodes sRGB as three does, to within a fiftieth of an 8-bit level', () => {
 
-		const [ c1, c2, c3, c4 ] = FAST_SRGB_COEFFICIENTS;
+		const [ c1, c2, c3, c4, c5 ] = FAST_SRGB_COEFFICIENTS;
 		const fast = ( x: number ): number => {
 
 			if ( x <= 0.0031308 ) return 12.92 * x;
-			const s1 = Math.sqrt( x ), s2 = Math.sqrt( s1 ), s3 = Math.sqrt( s2 );
-			return c1 * s1 + c2 * s2 + c3 * s3 + c4 * x;
+			const s1 = Math.sqrt( x ), s2 = Math.sqrt( s1 );
+			return c1 * s1 + c2 * s2 + c3 * s1 * s2 + c4 * x + c5;
 
 		};
 		const exact = ( x: number ): number => x <= 0.0031308 ? 12.92 * x : 1.055 * x ** ( 1 / 2.4 ) - 0.055;
@@ -119,6 +120,12 @@ describe( 'ClothMaterial', () => {
 		expect( 2 ** ( albedo.x * 0.7 + albedo.y ) ).toBeCloseTo( Math.exp( a * 0.7 + b ), 12 );
 		// three's sheenColor uniform is sheenColor × sheen.
 		expect( albedo.z ).toBeCloseTo( 0.6 * 0.5, 12 );
+		// three's anisotropyVector, strength (cos, sin) of the rotation, as a unit direction and the strength.
+		material.anisotropy = - 1.5;
+		material.anisotropyRotation = 0.4;
+		material.updateDerived();
+		const frame = uniforms.anisotropyFrame.value as { x: number; y: number; z: number };
+		expect( [ frame.x, frame.y, frame.z ] ).toEqual( [ - Math.cos( 0.4 ), - Math.sin( 0.4 ), 1 ] );
 
 	} );
 
