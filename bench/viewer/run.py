@@ -928,9 +928,7 @@ def _summary(results: dict, labels: dict) -> list[str]:
                      f"{_ms1(fi)} ms{_ratios(name, fi, of('fi'))} | {_ms(gpu)} ms{_ratios(name, gpu, of('gpu'))} | "
                      f"{alloc} | {_own_code_verdict(s) if s else '–'} |")
         if name in VIEWER_PAGES and fi and base["baseline"]["fi"]:
-            # Judged as printed, to two decimals: the intervals are whole numbers of display refreshes, so
-            # 6 against 5 of them is 1.2 exactly, whatever the timestamps' jitter in the third decimal.
-            ratio = round(fi / base["baseline"]["fi"], 2)
+            ratio = fi / base["baseline"]["fi"]
             verdicts.append(f"{name} {ratio:.2f}× ({'met' if ratio <= FRAME_TARGET else 'not met'})")
     lines.append("")
     if verdicts:
