@@ -928,13 +928,23 @@ def _summary(results: dict, labels: dict) -> list[str]:
                      f"{_ms1(fi)} ms{_ratios(name, fi, of('fi'))} | {_ms(gpu)} ms{_ratios(name, gpu, of('gpu'))} | "
                      f"{alloc} | {_own_code_verdict(s) if s else '–'} |")
         if name in VIEWER_PAGES and fi and base["baseline"]["fi"]:
-            ratio = fi / base["baseline"]["fi"]
-            verdicts.append(f"{name} {ratio:.2f}× ({'met' if ratio <= FRAME_TARGET else 'not met'})")
+            verdicts.append(_verdict(name, s, steady.get("baseline", {})))
     lines.append("")
     if verdicts:
         lines += [f"Target: the viewer's frame interval within {FRAME_TARGET:g}× the standard page's, same pixel ratio "
-                  f"and maps — " + "; ".join(verdicts) + ".", ""]
+                  f"and maps — " + "; ".join(verdicts) + ". The median is a whole number of display refreshes "
+                  "(6 against 5 is 1.2); the mean over the window is not quantised that way.", ""]
     return lines
+
+
+def _verdict(name: str, page: dict, baseline: dict) -> str:
+    """"cloth: median 1.20× (not met), mean 1.12× (met)": the frame interval's median and mean against the
+    standard page's, each judged strictly against the target (the timestamps' 0.1 ms rounding included)."""
+    parts = []
+    for stat in ("median", "mean"):
+        ratio = page["frames"]["interval_ms"][stat] / baseline["frames"]["interval_ms"][stat]
+        parts.append(f"{stat} {ratio:.4f}× ({'met' if ratio <= FRAME_TARGET else 'not met'})")
+    return f"{name}: " + ", ".join(parts)
 
 
 def _heap_windows(steady: dict, pages, windows):

@@ -18,14 +18,15 @@ import pytest
 
 from .conftest import STILL
 
-# Records every shader program the page links: which canvas's context, when, and a digest of its sources.
+# Records every shader program the page links: which canvas's context, whether the first frame had
+# already been drawn (an order of events, not a time), and its sources.
 _LINK_RECORDER = """
 window.__links = [];
 const link = WebGL2RenderingContext.prototype.linkProgram;
 WebGL2RenderingContext.prototype.linkProgram = function (program) {
     const shaders = this.getAttachedShaders(program) || [];
     const sources = shaders.map((shader) => this.getShaderSource(shader)).join('\\n----\\n');
-    window.__links.push({canvas: (this.canvas && this.canvas.className) || '', time: performance.now(), sources});
+    window.__links.push({canvas: (this.canvas && this.canvas.className) || '', afterFirstFrame: performance.getEntriesByName('selvedge:first-frame', 'mark').length > 0, sources});
     return link.call(this, program);
 };
 """
@@ -48,8 +49,13 @@ window.__releaseChains = () => {
 };
 """
 
-_MARKS = """() => Object.fromEntries(['selvedge:first-frame', 'selvedge:full-resolution'].map((name) =>
-    [name, performance.getEntriesByName(name, 'mark').map((mark) => ({time: mark.startTime, detail: mark.detail}))]))"""
+# The page's own performance marks in the order they were made (the timeline lists them so), with details.
+_MARKS = """() => performance.getEntriesByType('mark').filter((mark) => mark.name.startsWith('selvedge:'))
+    .map((mark) => ({name: mark.name, detail: mark.detail}))"""
+
+
+def _marks(page, name: str) -> list[dict]:
+    return [mark for mark in page.evaluate(_MARKS) if mark["name"] == name]
 
 #: The twill far away (as in test_far_away.py): 1.17 mm a pixel, 4.7 texels, where mip levels decide the picture.
 FAR_MM = 1.17 * 360 / (2 * math.tan(math.radians(35.0 / 2)))
@@ -70,10 +76,10 @@ def test_first_frame_comes_before_the_full_resolution_maps(viewer, site, shading
     # The phases in order: loading, a first frame (preview), then the full-resolution maps.
     states = viewer.states()
     assert "preview" in states and states.index("preview") < states.index("ready") == len(states) - 1, states
-    marks = page.evaluate(_MARKS)
-    first, full = marks["selvedge:first-frame"], marks["selvedge:full-resolution"]
-    assert len(first) == 1 and len(full) == 1, marks
-    assert first[0]["time"] < full[0]["time"], marks
+    marks = [mark["name"] for mark in page.evaluate(_MARKS)]
+    assert marks.count("selvedge:first-frame") == 1 and marks.count("selvedge:full-resolution") == 1, marks
+    assert marks.index("selvedge:first-frame") < marks.index("selvedge:full-resolution"), marks
+    first = _marks(page, "selvedge:first-frame")
     # The first frame was drawn with the GPU's own mipmaps; the settled view with the worker's chains.
     assert first[0]["detail"] == {"mipmaps": "gpu"}, first
     maps = page.evaluate("() => window.selvedgeViewer.maps()")
@@ -90,9 +96,8 @@ def test_first_frame_comes_before_the_full_resolution_maps(viewer, site, shading
     assert links, "the viewer linked no shader program"
     sources = [entry["sources"] for entry in links]
     assert len(set(sources)) == len(sources), f"{len(sources) - len(set(sources))} program(s) linked twice"
-    print(f"\n{shading}: {len(links)} programs linked, the last {first[0]['time'] - links[-1]['time']:.0f} ms before the first frame")
-    assert all(entry["time"] < first[0]["time"] for entry in links), (
-        [round(entry["time"]) for entry in links], first[0]["time"])
+    late = [index for index, entry in enumerate(links) if entry["afterFirstFrame"]]
+    assert not late, f"programs {late} of {len(links)} were linked after the first frame"
 
 
 def test_the_settled_view_is_the_full_resolution_one(viewer, browser, site):
@@ -109,7 +114,7 @@ def test_the_settled_view_is_the_full_resolution_one(viewer, browser, site):
     for _ in range(3):
         viewer.rendered()
     assert page.evaluate("() => document.body.dataset.viewer") == "preview"
-    assert page.evaluate(_MARKS)["selvedge:full-resolution"] == []
+    assert _marks(page, "selvedge:full-resolution") == []
     maps = page.evaluate("() => window.selvedgeViewer.maps()")
     assert maps["albedo"]["mipmaps"] == "gpu" and maps["albedo"]["lodBias"] == 0, maps
     assert page.evaluate("() => window.__heldChains.length") == 1

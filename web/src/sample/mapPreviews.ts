@@ -7,12 +7,13 @@
 // own opaque greyscale image. The normals are read exactly as stored (no premultiplied alpha, which
 // would round their RGB away under a low gloss): a PNG by `pngDecode.ts`, any other file through a
 // WebGL texture read back; gloss and height (opaque files, or the alpha alone) the same way while small,
-// else through a 2D canvas, exact for them. The result is encoded as a PNG here (`pngEncode.ts`) and
+// else through a 2D canvas, exact for them. The result is encoded as a PNG here (fast-png) and
 // shown as an <img> of it: like the albedo's, a plain image to the page. For PNG maps of up to a
 // megapixel, no GPU context is made on the way (the 3D view is using the GPU process).
 
+import { encode } from 'fast-png';
+
 import { decodePng } from '../viewer/loading/pngDecode.js';
-import { encodePng } from '../viewer/loading/pngEncode.js';
 import type { FileLink, SampleRecord } from '../viewer/loading/sampleMaps.js';
 import { el, formatNumber } from './dom.js';
 
@@ -99,7 +100,8 @@ async function drawPreview( file: FileLink, transform: Transform ): Promise<Blob
 	// Encoded here, not by a canvas: Chromium backs a 2D canvas with a GPU context, which waits on the GPU
 	// process the 3D view is using.
 	const shown = shrink( pixels, PREVIEW_PX );
-	return new Blob( [ await encodePng( shown.data, shown.width, shown.height ) as Uint8Array<ArrayBuffer> ], { type: 'image/png' } );
+	const png = encode( { width: shown.width, height: shown.height, data: new Uint8Array( shown.data.buffer, shown.data.byteOffset, shown.data.length ), depth: 8, channels: 4 } );
+	return new Blob( [ png as Uint8Array<ArrayBuffer> ], { type: 'image/png' } );
 
 }
 
@@ -170,7 +172,7 @@ async function readPixels( bytes: Uint8Array, transform: Transform, scale: numbe
 	const texels = ( file.width ?? Infinity ) * ( file.height ?? Infinity );
 	if ( transform === 'opaque' || texels <= DECODE_HERE_TEXELS ) {
 
-		const png = await decodePng( bytes );
+		const png = decodePng( bytes );
 		if ( png ) return { data: new Uint8ClampedArray( png.data.buffer, png.data.byteOffset, png.data.length ), width: png.width, height: png.height };
 
 	}

@@ -1,10 +1,11 @@
 import { deflateSync } from 'node:zlib';
 
+import { encode } from 'fast-png';
+
 import { describe, expect, it } from 'vitest';
 
 import { shrink } from '../../src/sample/mapPreviews.js';
 import { decodePng, isPng } from '../../src/viewer/loading/pngDecode.js';
-import { encodePng as writePng } from '../../src/viewer/loading/pngEncode.js';
 import { random } from './helpers.js';
 
 const CHANNELS: Record<number, number> = { 0: 1, 2: 3, 4: 2, 6: 4 };
@@ -112,14 +113,14 @@ describe( 'decodePng', () => {
 
 	for ( const [ colourType, depth ] of [ [ 6, 8 ], [ 2, 8 ], [ 0, 8 ], [ 4, 8 ], [ 0, 16 ], [ 6, 16 ] ] ) {
 
-		it( `reads colour type ${ colourType } at ${ depth } bits through every row filter, exactly`, async () => {
+		it( `reads colour type ${ colourType } at ${ depth } bits through every row filter, exactly`, () => {
 
 			const width = 13, height = 11, channels = CHANNELS[ colourType ];
 			const rnd = random( colourType * 100 + depth );
 			const samples = Uint8Array.from( { length: width * height * channels * depth / 8 }, () => Math.floor( rnd() * 256 ) );
 			const png = encodePng( width, height, colourType, depth, samples, [ 0, 1, 2, 3, 4, 4, 3, 2, 1 ], 3 );
 			expect( isPng( png ) ).toBe( true );
-			const image = await decodePng( png );
+			const image = decodePng( png );
 			expect( image ).not.toBeNull();
 			expect( [ image!.width, image!.height ] ).toEqual( [ width, height ] );
 			expect( Array.from( image!.data ) ).toEqual( Array.from( expected( samples, width, height, channels, depth ) ) );
@@ -128,13 +129,13 @@ describe( 'decodePng', () => {
 
 	}
 
-	it( 'keeps RGB exactly where alpha is 0 (no premultiplication), and flips rows when asked', async () => {
+	it( 'keeps RGB exactly where alpha is 0 (no premultiplication), and flips rows when asked', () => {
 
 		const width = 4, height = 3;
 		const samples = Uint8Array.from( { length: width * height * 4 }, ( _, i ) => ( i % 4 === 3 ? 0 : ( i * 37 ) & 255 ) );
 		const png = encodePng( width, height, 6, 8, samples, [ 4 ] );
-		const top = await decodePng( png );
-		const bottom = await decodePng( png, { flipY: true } );
+		const top = decodePng( png );
+		const bottom = decodePng( png, { flipY: true } );
 		expect( Array.from( top!.data ) ).toEqual( Array.from( samples ) );
 		for ( let y = 0; y < height; y ++ ) {
 
@@ -145,35 +146,21 @@ describe( 'decodePng', () => {
 
 	} );
 
-	it( 'gives null for what it does not read (not a PNG, a palette, interlacing, a truncated stream)', async () => {
+	it( 'reads an interlaced (Adam7) file, and gives null for what is not a PNG it can read (not a PNG, a palette without its colours, a truncated stream)', () => {
+
+		const rnd = random( 11 );
+		const width = 9, height = 7;
+		const rgba = Uint8Array.from( { length: width * height * 4 }, () => Math.floor( rnd() * 256 ) );
+		const interlaced = encode( { width, height, data: rgba, depth: 8, channels: 4 }, { interlace: 'Adam7' } );
+		expect( Array.from( decodePng( interlaced )!.data ) ).toEqual( Array.from( rgba ) );
 
 		const samples = new Uint8Array( 4 * 4 * 3 ).fill( 7 );
 		const png = encodePng( 4, 4, 2, 8, samples, [ 0 ] );
-		expect( await decodePng( new TextEncoder().encode( 'GIF89a, not a PNG at all' ) ) ).toBeNull();
+		expect( decodePng( new TextEncoder().encode( 'GIF89a, not a PNG at all' ) ) ).toBeNull();
 		const palette = png.slice();
-		palette[ 8 + 8 + 9 ] = 3; // IHDR's colour type
-		expect( await decodePng( palette ) ).toBeNull();
-		const interlaced = png.slice();
-		interlaced[ 8 + 8 + 12 ] = 1; // IHDR's interlace method
-		expect( await decodePng( interlaced ) ).toBeNull();
-		expect( await decodePng( png.subarray( 0, png.length - 20 ) ) ).toBeNull();
-
-	} );
-
-} );
-
-describe( 'encodePng', () => {
-
-	it( 'writes RGBA exactly, transparent texels included, as decodePng (and zlib) read it back', async () => {
-
-		const rnd = random( 7 );
-		const width = 17, height = 5;
-		const rgba = Uint8Array.from( { length: width * height * 4 }, () => Math.floor( rnd() * 256 ) );
-		const png = await writePng( rgba, width, height );
-		expect( isPng( png ) ).toBe( true );
-		const image = await decodePng( png );
-		expect( [ image!.width, image!.height ] ).toEqual( [ width, height ] );
-		expect( Array.from( image!.data ) ).toEqual( Array.from( rgba ) );
+		palette[ 8 + 8 + 9 ] = 3; // IHDR's colour type, with no PLTE chunk
+		expect( decodePng( palette ) ).toBeNull();
+		expect( decodePng( png.subarray( 0, png.length - 20 ) ) ).toBeNull();
 
 	} );
 

@@ -100,7 +100,7 @@ async function texelsOf( url: string, signal: AbortSignal, pngOnly: boolean ): P
 
 	}
 
-	const png = await decodePng( bytes, { flipY: true } );
+	const png = decodePng( bytes, { flipY: true } );
 	if ( png ) return png;
 	if ( pngOnly ) return { error: 'not a PNG', unsupported: true };
 

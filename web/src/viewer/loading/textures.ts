@@ -94,7 +94,7 @@ export async function fetchBitmap( url: string, what: string, signal?: AbortSign
  */
 export async function decodeMapFile( file: MapFile, what: string ): Promise<DecodedImage | ImageBitmap> {
 
-	const png = await decodePng( file.bytes, { flipY: true } );
+	const png = decodePng( file.bytes, { flipY: true } );
 	if ( png ) return png;
 	try {
 
