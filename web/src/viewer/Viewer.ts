@@ -1,33 +1,30 @@
 import {
-	Color, DataTexture, DoubleSide, EventDispatcher, FrontSide, Group, Mesh, NoColorSpace, PerspectiveCamera, Quaternion, Scene,
-	SRGBColorSpace, Texture, Vector2, Vector3, WebGLRenderer,
+	Color, DoubleSide, EventDispatcher, FrontSide, Group, Mesh, PerspectiveCamera, Quaternion, Scene, Texture, Vector2, Vector3,
+	type WebGLRenderer,
 } from 'three';
 
 import { placeCamera } from './controls/cameraOrbit.js';
 import { ViewControls, type Pose } from './controls/ViewControls.js';
 import { clampLightSlant } from './controls/lightArcball.js';
+import { createRenderer, type RendererOptions } from './createRenderer.js';
 import { FrameStats } from './FrameStats.js';
 import { standInGeometry } from './geometry/standInGeometry.js';
 import { framingDistance, mmPerCssPixel, oneToOneDistance, zoomLimits } from './framing.js';
 import { LightRig } from './lights/LightRig.js';
 import { mapInfo, type MapInfo } from './loading/mapInfo.js';
 import { hitsMarker } from './lights/markerPicking.js';
-import { createCatalogueModel, isClosedModel, type CatalogueModel, type ModelName } from './models/catalogueModels.js';
-import { Flex } from './models/Flex.js';
-import { ClassicMaterial } from './shading/ClassicMaterial.js';
-import { ClothMaterial } from './shading/ClothMaterial.js';
-import { textureMeanAlpha, resolveShading, type ShadingFit, type ShadingParams } from './shading/fittedMaterial.js';
-import { lodBiasOf } from './shading/mapLodBias.js';
-import { NormalsMaterial } from './shading/NormalsMaterial.js';
+import { isClosedModel, type ModelName } from './models/catalogueModels.js';
+import { ModelShelf, type ModelEntry } from './models/ModelShelf.js';
+import type { ShadingFit, ShadingParams } from './shading/fittedMaterial.js';
+import { ViewerMaterials } from './shading/ViewerMaterials.js';
 import { PoseSnapshot } from './PoseSnapshot.js';
 import { maxSlantFor } from './state/backLighting.js';
 import { defaultViewState, type CameraPose, type ViewState } from './state/ViewState.js';
 
-export interface ViewerOptions {
-	/** Multisampled edges. Default true. */
-	antialias?: boolean;
-	/** Cap on devicePixelRatio (software GL and phones pay for every pixel). Default 2. */
-	maxPixelRatio?: number;
+export { ViewerUnavailableError } from './createRenderer.js';
+
+/** The renderer's options (`createRenderer.ts`: antialias, pixel-ratio cap, anisotropy) and the view's. */
+export interface ViewerOptions extends RendererOptions {
 	/** Background colour. Default #e9e8e4. */
 	background?: Color;
 	/** The state to start from; missing fields take the defaults. */
@@ -37,12 +34,6 @@ export interface ViewerOptions {
 	 * of them draw it. Default: a pose of its own. When shared, let one viewer's controls spin it.
 	 */
 	pose?: Pose;
-	/**
-	 * Anisotropic filtering of the maps (sharp cloth at grazing angles). Default the GPU's most
-	 * (`getMaxAnisotropy()`) and 1 on a software renderer (SwiftShader, llvmpipe), where 8× doubles
-	 * the time of every frame.
-	 */
-	anisotropy?: number;
 	/** The light may go behind the fabric (slant above 89°). Default false. */
 	backLighting?: boolean;
 	/**
@@ -71,24 +62,6 @@ export interface LightOnScreen {
 	slant: number;
 }
 
-/** Thrown when the browser cannot draw (no WebGL 2). */
-export class ViewerUnavailableError extends Error {
-
-	constructor( reason: string ) {
-
-		super( `This browser cannot show the 3D view: ${ reason }` );
-		this.name = 'ViewerUnavailableError';
-
-	}
-
-}
-
-interface ModelEntry {
-	model: CatalogueModel;
-	mesh: Mesh;
-	flex: Flex;
-}
-
 const FIELD_OF_VIEW = 35;
 /** The frame loop's own numbers, kept in a typed array: stores there never allocate. */
 const LAST_CHANGE = 0;
@@ -115,21 +88,13 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 	readonly controls: ViewControls;
 	readonly frameStats = new FrameStats();
 
-	readonly materials: { classic: ClassicMaterial; cloth: ClothMaterial; normals: NormalsMaterial };
+	readonly materials: ViewerMaterials;
 
 	private readonly container: HTMLElement;
 	private readonly modelGroup = new Group();
-	private readonly models = new Map<ModelName, ModelEntry>();
+	private readonly models = new ModelShelf();
 	private current: ModelEntry;
 	private state: ViewState;
-	private textures: { albedo: Texture; normal: Texture };
-	private mapsShown = false;
-	/** The sample's fitted shading (null: none), the mean of its gloss map, and what the shadings draw with. */
-	private shadingFit: ShadingFit | null = null;
-	private glossMean: number | null = null;
-	private readonly shading: ShadingParams = resolveShading( null, 'fixed', 40 );
-	private readonly anisotropy: number;
-	private readonly repeatMm = new Vector2( 100, 100 );
 	/** One texel of the full-resolution map, mm (0: not known); the canvas's height, CSS pixels. */
 	private texelMm = 0;
 	private viewHeightCss = 1;
@@ -165,22 +130,8 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		this.container = container;
 		this.canvas = document.createElement( 'canvas' );
 		this.canvas.className = 'viewer-canvas';
-		const context = this.canvas.getContext( 'webgl2', { antialias: options.antialias ?? true, alpha: false } );
-		if ( ! context ) throw new ViewerUnavailableError( 'WebGL 2 is not available or is turned off.' );
-		try {
-
-			this.renderer = new WebGLRenderer( { canvas: this.canvas, context, antialias: options.antialias ?? true } );
-
-		} catch ( error ) {
-
-			throw new ViewerUnavailableError( ( error as Error ).message );
-
-		}
-
-		this.renderer.outputColorSpace = SRGBColorSpace;
-		const maxAnisotropy = this.renderer.capabilities.getMaxAnisotropy();
-		this.anisotropy = Math.min( options.anisotropy ?? ( isSoftwareRenderer( context ) ? 1 : maxAnisotropy ), maxAnisotropy );
-		this.renderer.setPixelRatio( Math.min( window.devicePixelRatio || 1, options.maxPixelRatio ?? 2 ) );
+		const { renderer, anisotropy } = createRenderer( this.canvas, options );
+		this.renderer = renderer;
 		this.canvas.addEventListener( 'webglcontextlost', this.onContextLost );
 		container.append( this.canvas );
 		// The drawing buffer at its size now, before the shaders are compiled: resizing it waits for the GPU
@@ -190,14 +141,9 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		this.scene.background = options.background ?? new Color( 0xe9e8e4 );
 		this.scene.add( this.modelGroup, this.lights );
 
-		this.materials = { classic: new ClassicMaterial(), cloth: new ClothMaterial(), normals: new NormalsMaterial() };
-		// Stand-ins until the maps arrive, so every material has its final shader variant from the start.
-		this.textures = { albedo: placeholderTexture( [ 255, 255, 255, 255 ], SRGBColorSpace ),
-			normal: placeholderTexture( [ 128, 128, 255, 0 ], NoColorSpace ) };
-		this.bindMaps();
+		this.materials = new ViewerMaterials( anisotropy, options.material ?? null );
 		this.ownPose = ! options.pose;
 		this.state = { ...defaultViewState(), ...options.state };
-		this.shadingFit = options.material ?? null;
 		this.compileFirst();
 		this.current = this.modelEntry( this.state.model );
 		this.modelGroup.add( this.current.mesh );
@@ -240,15 +186,8 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		this.applyShading();
 		this.lights.kind = state.light;
 		this.lights.update();
-		const side = isClosedModel( state.model ) ? FrontSide : DoubleSide;
-		for ( const material of Object.values( this.materials ) ) {
-
-			material.side = side;
-			material.needsUpdate = true;
-
-		}
-
-		const standIn = new Mesh( standInGeometry(), this.materials[ state.shading ] );
+		this.materials.setSide( isClosedModel( state.model ) ? FrontSide : DoubleSide );
+		const standIn = new Mesh( standInGeometry(), this.materials.for( state.shading ) );
 		this.modelGroup.add( standIn );
 		this.renderer.compileAsync( this.scene, this.camera ).catch( () => undefined );
 		this.modelGroup.remove( standIn );
@@ -334,7 +273,7 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		lights.color.set( next.color );
 		this.lightsDirty = true;
 		this.applyShading();
-		this.current.mesh.material = this.materials[ next.shading ];
+		this.current.mesh.material = this.materials.for( next.shading );
 		lights.marker.visible = next.shading !== 'normals';
 		const flex = this.current.flex;
 		if ( next.flex === 'none' ) {
@@ -354,7 +293,7 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 	/** Sets the sample's fitted shading (GET /api/samples/{id}'s `material`; null: none, the fixed defaults). */
 	setMaterial( fit: ShadingFit | null ): void {
 
-		this.shadingFit = fit;
+		this.materials.setFit( fit );
 		this.applyShading();
 		this.invalidate();
 
@@ -363,15 +302,13 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 	/** What the shadings draw with now (for tests and the page). */
 	shadingParams(): Readonly<ShadingParams> {
 
-		return this.shading;
+		return this.materials.shading();
 
 	}
 
 	private applyShading(): void {
 
-		resolveShading( this.shadingFit, this.state.material, this.state.power, this.shading );
-		this.materials.classic.setShading( this.shading, this.glossMean );
-		this.materials.cloth.setShading( this.shading );
+		this.materials.resolve( this.state.material, this.state.power );
 
 	}
 
@@ -444,63 +381,23 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 	 */
 	setMaps( albedo: Texture, normal: Texture, repeatXMm: number, repeatYMm: number ): void {
 
-		const previous = this.textures;
-		this.textures = { albedo, normal };
-		this.mapsShown = true;
-		this.repeatMm.set( repeatXMm, repeatYMm );
-		this.glossMean = textureMeanAlpha( normal ) ?? this.glossMean;
-		this.bindMaps();
+		this.materials.setMaps( albedo, normal, repeatXMm, repeatYMm );
 		this.applyShading();
-		if ( previous.albedo !== albedo ) previous.albedo.dispose();
-		if ( previous.normal !== normal ) previous.normal.dispose();
 		this.invalidate();
-
-	}
-
-	private bindMaps(): void {
-
-		const { albedo, normal } = this.textures;
-		const { x, y } = this.repeatMm;
-		for ( const texture of [ albedo, normal ] ) {
-
-			texture.anisotropy = this.anisotropy;
-			// The physical material reads the texture matrix; the shader materials take uvScale.
-			texture.repeat.set( 1 / x, 1 / y );
-			texture.updateMatrix();
-
-		}
-
-		const { classic, cloth, normals } = this.materials;
-		classic.uniforms.albedoMap.value = albedo;
-		classic.uniforms.normalMap.value = normal;
-		classic.setRepeat( x, y );
-		normals.uniforms.normalMap.value = normal;
-		normals.setRepeat( x, y );
-		cloth.map = albedo;
-		cloth.normalMap = normal;
-		// An opaque albedo trims nothing: the shaders then never discard, keeping the early depth test.
-		const trim = albedo.userData.opaque !== true;
-		classic.setAlphaTrim( trim );
-		cloth.alphaTest = trim ? 0.5 : 0;
-		// Each map is read at the LOD bias its mip levels were built for (`shading/mapLodBias.ts`).
-		classic.setLodBias( lodBiasOf( albedo ), lodBiasOf( normal ) );
-		normals.setLodBias( lodBiasOf( normal ) );
-		cloth.albedoLodBias.value = lodBiasOf( albedo );
-		cloth.normalLodBias.value = lodBiasOf( normal );
 
 	}
 
 	/** The maps drawn now (for tests and tools; it allocates). */
 	mapsInfo(): { shown: boolean; albedo: MapInfo; normal: MapInfo } {
 
-		return { shown: this.mapsShown, albedo: mapInfo( this.textures.albedo ), normal: mapInfo( this.textures.normal ) };
+		return this.materials.mapsInfo();
 
 	}
 
 	/** Whether maps are shown yet (nothing is drawn of the model before). */
 	get hasMaps(): boolean {
 
-		return this.mapsShown;
+		return this.materials.mapsShown;
 
 	}
 
@@ -537,7 +434,8 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		// A glide ends somewhere worth keeping (in the URL); a spin never rests, so it does not count.
 		if ( moved && this.controls.gliding ) this.clock[ LAST_CHANGE ] = time;
 
-		const flexing = this.state.flex !== 'none' && this.mapsShown;
+		const mapsShown = this.materials.mapsShown;
+		const flexing = this.state.flex !== 'none' && mapsShown;
 		if ( flexing ) {
 
 			this.current.flex.updateAt( time );
@@ -547,7 +445,7 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 
 		// A pose unlike the one drawn: another viewer sharing it moved it.
 		if ( ! moved && ! flexing && ! this.needsRender && ! this.drawnPose.differs( this.pose ) ) return;
-		if ( ! this.mapsShown ) return; // nothing to show yet: keep the spinner, not an untextured model
+		if ( ! mapsShown ) return; // nothing to show yet: keep the spinner, not an untextured model
 		this.needsRender = false;
 
 		this.applyPose();
@@ -559,7 +457,7 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 
 			this.firstFrameDrawn = true;
 			// Once only (it allocates): what the first frame was drawn with, for tests and the benchmark.
-			performance.mark( 'selvedge:first-frame', { detail: { mipmaps: mapInfo( this.textures.albedo ).mipmaps } } );
+			performance.mark( 'selvedge:first-frame', { detail: { mipmaps: mapInfo( this.materials.albedo ).mipmaps } } );
 
 		}
 
@@ -609,20 +507,7 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 
 	private modelEntry( name: ModelName ): ModelEntry {
 
-		let entry = this.models.get( name );
-		if ( ! entry ) {
-
-			const model = createCatalogueModel( name );
-			const mesh = new Mesh( model.geometry, this.materials[ this.state?.shading ?? 'classic' ] );
-			mesh.name = name;
-			// Flex moves the surface within a few centimetres of its rest pose.
-			mesh.frustumCulled = false;
-			entry = { model, mesh, flex: new Flex( model.patches, { mode: 'wave' } ) };
-			this.models.set( name, entry );
-
-		}
-
-		return entry;
+		return this.models.get( name, this.materials.for( this.state?.shading ?? 'classic' ) );
 
 	}
 
@@ -671,17 +556,7 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 
 		// A closed model's inside is never seen: its back faces are culled (the materials flip normals on
 		// back faces for the open ones, seen from either side).
-		const side = this.current.model.closed ? FrontSide : DoubleSide;
-		for ( const material of Object.values( this.materials ) ) {
-
-			if ( material.side !== side ) {
-
-				material.side = side;
-				material.needsUpdate = true;
-
-			}
-
-		}
+		this.materials.setSide( this.current.model.closed ? FrontSide : DoubleSide );
 
 		this.fitMarker( this.pose ? this.pose.camera.distance : Infinity );
 		this.lightsDirty = true;
@@ -766,13 +641,8 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		this.controls.removeEventListener( 'change', this.onControlsChange );
 		this.controls.dispose();
 		this.canvas.removeEventListener( 'webglcontextlost', this.onContextLost );
-		for ( const { model } of this.models.values() ) model.geometry.dispose();
-		this.models.clear();
-		this.textures.albedo.dispose();
-		this.textures.normal.dispose();
-		this.materials.classic.dispose();
-		this.materials.cloth.dispose();
-		this.materials.normals.dispose();
+		this.models.dispose();
+		this.materials.dispose();
 		this.lights.dispose();
 		this.renderer.dispose();
 		this.canvas.remove();
@@ -780,34 +650,6 @@ export class Viewer extends EventDispatcher<{ change: object; contextlost: objec
 		this.renderWaiters = [];
 
 	}
-
-}
-
-/** A 1 × 1 texture of one texel. */
-function placeholderTexture( texel: [ number, number, number, number ], colorSpace: string ): DataTexture {
-
-	const texture = new DataTexture( new Uint8Array( texel ), 1, 1 );
-	texture.colorSpace = colorSpace;
-	texture.userData.opaque = texel[ 3 ] === 255 || colorSpace !== SRGBColorSpace;
-	texture.needsUpdate = true;
-	return texture;
-
-}
-
-/** Whether the context renders on the CPU (where every texel fetched costs frame time). */
-function isSoftwareRenderer( gl: WebGL2RenderingContext ): boolean {
-
-	// Firefox reports the real renderer in RENDERER (and deprecates the debug extension); Chrome still
-	// says "WebKit WebGL" there and tells it through the extension.
-	let name = String( gl.getParameter( gl.RENDERER ) );
-	if ( /^webkit webgl$/i.test( name ) ) {
-
-		const debug = gl.getExtension( 'WEBGL_debug_renderer_info' );
-		if ( debug ) name = String( gl.getParameter( debug.UNMASKED_RENDERER_WEBGL ) );
-
-	}
-
-	return /swiftshader|llvmpipe|softpipe|software/i.test( name );
 
 }
 
