@@ -15,9 +15,9 @@ NPM_STAMP := $(WEB)/node_modules/.npm-ci.stamp
 FRONTEND := src/selvedge/server/frontend
 FRONTEND_SOURCES := $(shell find $(WEB)/src) $(addprefix $(WEB)/,index.html bench.html gltf-preview.html vite.config.ts tsconfig.json package-lock.json)
 
-.PHONY: install demo test bench bench-tools lock clean
+.PHONY: install demo test test-tools bench bench-tools lock clean
 
-install: $(STAMP) $(CHROMIUM) $(FRONTEND)/index.html
+install: $(STAMP) $(CHROMIUM) $(FRONTEND)/index.html test-tools
 
 # Rebuilt only when the lock or the package metadata change.
 $(STAMP): requirements.lock pyproject.toml
@@ -71,6 +71,26 @@ VEGETA_VERSION := v12.13.0
 VEGETA_STAMP := $(TOOLS)/.vegeta-$(VEGETA_VERSION)
 
 bench-tools: $(VEGETA_STAMP)
+
+# The tests' own tool, built the same way and part of `make install`: versitygw, the S3 server the blob
+# tests start on loopback (tests/s3server.py). Its Go module cache and build cache stay in .tools too.
+VERSITYGW_VERSION := v1.8.0
+VERSITYGW_STAMP := $(TOOLS)/.versitygw-$(VERSITYGW_VERSION)
+GO_ENV = GOBIN=$(abspath $(TOOLS)) GOPATH=$(abspath .tools/go) GOMODCACHE=$(abspath .tools/go/pkg/mod) \
+	GOCACHE=$(abspath .tools/go-cache) GOFLAGS=-modcacherw
+
+test-tools: $(VERSITYGW_STAMP)
+
+ifeq ($(wildcard $(TOOLS)/versitygw),)
+.PHONY: $(VERSITYGW_STAMP)
+endif
+
+$(VERSITYGW_STAMP):
+	@test -x "$(GO)" || { echo "the blob tests need versitygw, built by Go (go install from the Go module proxy): $(GO) is missing" >&2; exit 1; }
+	@mkdir -p $(TOOLS)
+	$(GO_ENV) $(GO) install github.com/versity/versitygw/cmd/versitygw@$(VERSITYGW_VERSION)
+	@rm -f $(TOOLS)/.versitygw-*
+	@touch $@
 
 # A missing binary rebuilds even when the stamp is there.
 ifeq ($(wildcard $(TOOLS)/vegeta),)

@@ -10,6 +10,9 @@ import pytest
 from selvedge.capture.lights import direction_from_tilt_slant
 from selvedge.maps.io import write_png
 
+#: The S3 server fixtures (s3_server, blob_url: each test over the folder and the S3 store).
+pytest_plugins = ["tests.s3server"]
+
 REPO = Path(__file__).resolve().parents[1]
 SHARED_DATA = REPO.parent / "shared" / "data"
 

@@ -28,6 +28,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TaskID, TaskProgressColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from selvedge.catalogue.blobs import BLOB_URL_ENV, blob_url_help
 from selvedge.errors import InputError
 
 app = typer.Typer(
@@ -49,6 +50,9 @@ CatalogueOption = Annotated[
 DatabaseOption = Annotated[
     Optional[str],
     typer.Option("--database-url", envvar="SELVEDGE_DATABASE_URL", help="Database URL (default SQLite in the catalogue)."),
+]
+BlobOption = Annotated[
+    Optional[str], typer.Option("--blob-url", envvar=BLOB_URL_ENV, help=blob_url_help()),
 ]
 
 # Long paths must not be wrapped into several lines: soft_wrap keeps one line per message.
@@ -502,6 +506,7 @@ def ingest(
     folders: Annotated[list[Path], typer.Argument(help="Capture folders to add.")],
     catalogue: CatalogueOption = Path("catalogue"),
     database_url: DatabaseOption = None,
+    blob_url: BlobOption = None,
     name: Annotated[Optional[str], typer.Option(help="Sample name (one folder only).")] = None,
     meta: Annotated[Optional[list[str]], typer.Option("--meta", help="Metadata key=value (repeatable).")] = None,
     pixel_size: Annotated[Optional[float], typer.Option(help="Pixel size in mm, for captures that lack it.")] = None,
@@ -534,7 +539,7 @@ def ingest(
         return "; ".join(parts)
 
     _Activity.set(f"opening the catalogue {catalogue}", outcome)
-    store = open_catalogue(catalogue, url=database_url)
+    store = open_catalogue(catalogue, url=database_url, blob_url=blob_url)
     added = skipped = 0
     try:
         with _progress_bar() as bar:
@@ -576,6 +581,7 @@ def export(
         "selvedge.interchange.formats", fromlist=["resolution_help"]).resolution_help() + ".")] = "full",
     catalogue: CatalogueOption = Path("catalogue"),
     database_url: DatabaseOption = None,
+    blob_url: BlobOption = None,
 ) -> None:
     """Export a sample for graphics and fashion-3D tools (with its repeat, licence and provenance)."""
     from selvedge.catalogue.store import open_catalogue
@@ -586,7 +592,7 @@ def export(
         fail(f"--format {fmt!r} is not a format; use one of {', '.join(FORMATS)}")
     if resolution not in RESOLUTIONS:
         fail(f"--resolution {resolution!r} is not a resolution; use one of {', '.join(RESOLUTIONS)}")
-    store = open_catalogue(catalogue, url=database_url, create=False)
+    store = open_catalogue(catalogue, url=database_url, blob_url=blob_url, create=False)
     try:
         written = export_sample(store, sample_id, fmt=fmt, output=output, resolution=resolution)
     finally:
@@ -602,6 +608,7 @@ def import_(
                                 "(any format, a .glb too) is recognised as the sample it came from.")],
     catalogue: CatalogueOption = Path("catalogue"),
     database_url: DatabaseOption = None,
+    blob_url: BlobOption = None,
     name: Annotated[Optional[str], typer.Option(help="Sample name (one file only).")] = None,
     meta: Annotated[Optional[list[str]], typer.Option("--meta", help="Metadata key=value (repeatable).")] = None,
 ) -> None:
@@ -614,7 +621,7 @@ def import_(
         fail("--name names one sample; give one file with it")
     metadata = parse_meta_options(meta or [])
     normalise_metadata(metadata)
-    store = open_catalogue(catalogue, url=database_url)
+    store = open_catalogue(catalogue, url=database_url, blob_url=blob_url)
     try:
         for path in files:
             result = import_file(store, path, name=name, metadata=metadata)
@@ -634,9 +641,13 @@ def import_(
 def serve(
     catalogue: CatalogueOption = Path("catalogue"),
     database_url: DatabaseOption = None,
+    blob_url: BlobOption = None,
     host: Annotated[str, typer.Option(help="Address to listen on.")] = "127.0.0.1",
     port: Annotated[int, typer.Option(help="Port to listen on.")] = 8000,
     workers: Annotated[int, typer.Option(help="Server processes (use about one per core on a busy server).")] = 1,
+    blob_redirect: Annotated[bool, typer.Option(
+        "--blob-redirect", envvar="SELVEDGE_BLOB_REDIRECT",
+        help="With the blobs in an object store, answer /files with a redirect to a presigned URL.")] = False,
 ) -> None:
     """Serve the catalogue's HTTP API (and web pages) until interrupted."""
     from selvedge.server import run
@@ -646,19 +657,21 @@ def serve(
         fail(f"--port {port} is not a port number (1-65535)")
     if not 1 <= workers <= 64:
         fail(f"--workers {workers} is out of range; give 1 to 64 processes")
-    settings = Settings(catalogue=catalogue, database_url=database_url, host=host, port=port, workers=workers)
+    settings = Settings(catalogue=catalogue, database_url=database_url, blob_url=blob_url, blob_redirect=blob_redirect,
+                        host=host, port=port, workers=workers)
     out.print(f"serving {catalogue} on http://{host}:{port}/  (API docs: http://{host}:{port}/docs)")
     run(settings)
 
 
 @app.command()
-def gc(catalogue: CatalogueOption = Path("catalogue"), database_url: DatabaseOption = None) -> None:
+def gc(catalogue: CatalogueOption = Path("catalogue"), database_url: DatabaseOption = None,
+       blob_url: BlobOption = None) -> None:
     """Remove stored files no sample references (e.g. left by crashes of older versions)."""
     from selvedge.catalogue.store import open_catalogue
 
     if not catalogue.is_dir():
         fail(f"{catalogue}: no catalogue folder there; give --catalogue DIR")
-    store = open_catalogue(catalogue, url=database_url, create=False)
+    store = open_catalogue(catalogue, url=database_url, blob_url=blob_url, create=False)
     try:
         removed = store.collect_garbage()
     finally:
@@ -673,11 +686,12 @@ def licence(
                           "'proprietary'); samples without a licence of their own are under it.")] = None,
     catalogue: CatalogueOption = Path("catalogue"),
     database_url: DatabaseOption = None,
+    blob_url: BlobOption = None,
 ) -> None:
     """Show or set the catalogue's default licence, and list the licences a sample may carry."""
     from selvedge.catalogue import licences
 
-    with _catalogue_session(catalogue, database_url, create=False) as session:
+    with _catalogue_session(catalogue, database_url, blob_url, create=False) as session:
         if default is not None:
             identifier = licences.set_default_licence(session, default)
             out.print(f"default licence of {catalogue}: {identifier} ({licences.licence(identifier).name})")
@@ -690,11 +704,11 @@ def licence(
 
 
 @contextmanager
-def _catalogue_session(catalogue: Path, database_url: str | None, *, create: bool = True):
+def _catalogue_session(catalogue: Path, database_url: str | None, blob_url: str | None, *, create: bool = True):
     """A database session on the catalogue; the catalogue is closed when the block ends."""
     from selvedge.catalogue.store import open_catalogue
 
-    store = open_catalogue(catalogue, url=database_url, create=create)
+    store = open_catalogue(catalogue, url=database_url, blob_url=blob_url, create=create)
     try:
         with store.session() as session:
             yield session
@@ -712,6 +726,7 @@ def token_create(
     ] = None,
     catalogue: CatalogueOption = Path("catalogue"),
     database_url: DatabaseOption = None,
+    blob_url: BlobOption = None,
 ) -> None:
     """Create a bearer token for writes; it is printed once, keep it."""
     from selvedge.catalogue.tokens import MAX_EXPIRES_DAYS, create_token
@@ -719,7 +734,7 @@ def token_create(
     if expires_days is not None and not (np.isfinite(expires_days) and 0 < expires_days <= MAX_EXPIRES_DAYS):
         fail(f"--expires-days {expires_days:g} is out of range; give more than 0 and at most {MAX_EXPIRES_DAYS} "
              "days, or leave it out for a token that does not expire")
-    with _catalogue_session(catalogue, database_url) as session:
+    with _catalogue_session(catalogue, database_url, blob_url) as session:
         token = create_token(session, name=name, expires_days=expires_days)
     out.print(token)
 
@@ -735,13 +750,14 @@ def token_list(
     json_output: Annotated[bool, typer.Option("--json", help="Print the tokens as JSON.")] = False,
     catalogue: CatalogueOption = Path("catalogue"),
     database_url: DatabaseOption = None,
+    blob_url: BlobOption = None,
 ) -> None:
     """List every token: id, name, times and state (never the token: only its digest is stored)."""
     from rich.text import Text
 
     from selvedge.catalogue.tokens import list_tokens, revoked_at, token_state
 
-    with _catalogue_session(catalogue, database_url, create=False) as session:
+    with _catalogue_session(catalogue, database_url, blob_url, create=False) as session:
         rows = [{"id": row.id, "name": row.name, "created_at": _token_time(row.created_at),
                  "expires_at": _token_time(row.expires_at), "last_used_at": _token_time(row.last_used_at),
                  "revoked_at": _token_time(revoked_at(row)), "state": token_state(row)}
@@ -769,11 +785,12 @@ def token_revoke(
     ref: Annotated[str, typer.Argument(metavar="ID_OR_NAME", help="The token's id or name (see 'selvedge token list').")],
     catalogue: CatalogueOption = Path("catalogue"),
     database_url: DatabaseOption = None,
+    blob_url: BlobOption = None,
 ) -> None:
     """Revoke a token: the API refuses it from then on (401 invalid_token)."""
     from selvedge.catalogue.tokens import revoke_token
 
-    with _catalogue_session(catalogue, database_url, create=False) as session:
+    with _catalogue_session(catalogue, database_url, blob_url, create=False) as session:
         done = revoke_token(session, ref)
     when = f" on {_token_time(done.revoked_at)}" if done.revoked_at is not None else ""
     if done.already:

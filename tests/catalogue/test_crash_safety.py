@@ -6,6 +6,10 @@ kills the process: at a named step through the test-only hook ``SELVEDGE_FAULT``
 (:mod:`selvedge.catalogue.faults`), or a random (seeded) delay after its write began.  Reopening
 the catalogue must then leave it whole: the database intact, every file of every sample in
 place, no blob that no row references, nothing left in ``tmp/``.
+
+Every case runs on each blob store (ids ``[folder]``, ``[s3]``): the catalogue's own ``blobs/``
+folder, and a bucket of a real S3 server (versitygw on loopback, :mod:`tests.s3server`), each case
+on its own copy of the seeded objects.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from selvedge.catalogue.ingest import ingest_capture
 from selvedge.catalogue.models import Sample, SampleFile
 from selvedge.catalogue.store import open_catalogue
 from selvedge.synth import synthesize
+from tests.s3server import STORES, copy_objects, store_url
 
 SIZE = (64, 64)
 SELVEDGE = Path(sys.executable).with_name("selvedge")
@@ -49,6 +54,15 @@ class Seeded:
     sample_a: str
     capture_a: Path
     capture_b: Path
+    blob_url: str | None = None
+
+
+#: Each case's catalogue folder → its blob store's URL (None: the folder's own blobs/).
+BLOB_URLS: dict[Path, str | None] = {}
+
+
+def open_case(root: Path):
+    return open_catalogue(root, blob_url=BLOB_URLS.get(root))
 
 
 def relit_copy(capture: Path, target: Path, *, degrees: float = 7.0) -> Path:
@@ -60,31 +74,40 @@ def relit_copy(capture: Path, target: Path, *, degrees: float = 7.0) -> Path:
     return target
 
 
-def build_seeded(base: Path) -> Seeded:
+def build_seeded(base: Path, blob_url: str | None = None) -> Seeded:
     """Catalogue with sample A; capture B (A's photographs relit)."""
     capture_a = synthesize(base / "capture-a", kind="jersey", size=SIZE, seed=3)
     capture_b = relit_copy(capture_a, base / "capture-b")
-    catalogue = open_catalogue(base / "catalogue")
+    catalogue = open_catalogue(base / "catalogue", blob_url=blob_url)
     try:
         sample_a = ingest_capture(catalogue, capture_a).sample_id
     finally:
         catalogue.close()
-    return Seeded(base / "catalogue", sample_a, capture_a, capture_b)
+    return Seeded(base / "catalogue", sample_a, capture_a, capture_b, blob_url)
 
 
-@pytest.fixture(scope="module")
-def seeded(tmp_path_factory) -> Seeded:
-    return build_seeded(tmp_path_factory.mktemp("seeded"))
+@pytest.fixture(scope="module", params=STORES)
+def seeded(request, tmp_path_factory) -> Seeded:
+    return build_seeded(tmp_path_factory.mktemp("seeded"), store_url(request, request.param))
+
+
+def copy_case(seeded: Seeded, target: Path) -> Path:
+    """A fresh copy of the seeded catalogue (and of its objects, under a prefix of their own)."""
+    root = Path(shutil.copytree(seeded.root, target))
+    BLOB_URLS[root] = copy_objects(seeded.blob_url, target.parent.name + "-" + target.name)
+    return root
 
 
 @pytest.fixture
 def root(seeded, tmp_path) -> Path:
     """A fresh copy of the seeded catalogue for one case."""
-    return Path(shutil.copytree(seeded.root, tmp_path / "catalogue"))
+    return copy_case(seeded, tmp_path / "catalogue")
 
 
 def ingest_command(root: Path, *folders: Path) -> list[str]:
-    return [str(SELVEDGE), "ingest", "--catalogue", str(root), *map(str, folders)]
+    blob_url = BLOB_URLS.get(root)
+    return [str(SELVEDGE), "ingest", "--catalogue", str(root), *(["--blob-url", blob_url] if blob_url else []),
+            *map(str, folders)]
 
 
 def fault_env(**variables: str) -> dict[str, str]:
@@ -106,7 +129,7 @@ def wait_for(path: Path, process: subprocess.Popen, limit_s: float = 120.0) -> N
 
 def assert_whole(root: Path) -> dict[str, set[str]]:
     """Reopen the catalogue and check it is whole; returns each sample's file digests."""
-    catalogue = open_catalogue(root)
+    catalogue = open_case(root)
     try:
         with catalogue.session() as session:
             assert session.execute(text("PRAGMA integrity_check")).scalar() == "ok"
@@ -126,7 +149,7 @@ def assert_whole(root: Path) -> dict[str, set[str]]:
 def assert_recovers(root: Path, seeded: Seeded, files: dict[str, set[str]], *, b_committed: bool) -> None:
     """A is intact, B is in exactly when the kill came after its commit, and B can be ingested now."""
     assert seeded.sample_a in files and len(files) == (2 if b_committed else 1)
-    catalogue = open_catalogue(root)
+    catalogue = open_case(root)
     try:
         result = ingest_capture(catalogue, seeded.capture_b)
         assert result.created == (len(files) == 1)
@@ -149,19 +172,19 @@ import sys
 from pathlib import Path
 from selvedge.catalogue.samples import delete_sample
 from selvedge.catalogue.store import open_catalogue
-delete_sample(open_catalogue(Path(sys.argv[1])), sample_id=sys.argv[2])
+delete_sample(open_catalogue(Path(sys.argv[1]), blob_url=sys.argv[3] or None), sample_id=sys.argv[2])
 """
 
 
 @pytest.mark.parametrize("step", ["delete-journalled", "delete-committed"])
 def test_kill_during_a_delete(seeded, root, step):
     """A delete killed before its commit keeps A whole; after it, the next open collects A's blobs."""
-    catalogue = open_catalogue(root)
+    catalogue = open_case(root)
     try:
         sample_b = ingest_capture(catalogue, seeded.capture_b).sample_id
     finally:
         catalogue.close()
-    run = subprocess.run([sys.executable, "-c", DELETE, str(root), seeded.sample_a],
+    run = subprocess.run([sys.executable, "-c", DELETE, str(root), seeded.sample_a, BLOB_URLS[root] or ""],
                          env=fault_env(SELVEDGE_FAULT=step), capture_output=True, text=True)
     assert run.returncode == -signal.SIGKILL, run.stderr
     files = assert_whole(root)
@@ -178,7 +201,7 @@ def test_kill_at_a_random_moment_of_the_write(seeded, tmp_path, seed):
     rng = random.Random(seed)
     limit_s = 0.15
     for attempt in range(6):
-        root = Path(shutil.copytree(seeded.root, tmp_path / f"catalogue-{attempt}"))
+        root = copy_case(seeded, tmp_path / f"catalogue-{attempt}")
         returncode = kill_after(root, seeded.capture_b, tmp_path / f"pause-{attempt}", rng.uniform(0.0, limit_s))
         files = assert_whole(root)
         if returncode == -signal.SIGKILL:

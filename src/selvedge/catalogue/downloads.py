@@ -34,7 +34,6 @@ import unicodedata
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from datetime import datetime, timezone
-from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -44,7 +43,8 @@ from sqlalchemy.exc import IntegrityError, SQLAlchemyError
 
 from selvedge.catalogue import licences
 from selvedge.catalogue.models import Sample, SampleFile
-from selvedge.catalogue.store import BlobStore, Catalogue, lock_writes
+from selvedge.catalogue.blobs import BlobStore, read_json
+from selvedge.catalogue.store import Catalogue, lock_writes
 from selvedge.errors import InputError
 from selvedge.interchange.formats import FORMATS, RESOLUTIONS, levels_for
 from selvedge.interchange.material import Material, repeat_tile_material, resize_material
@@ -325,7 +325,7 @@ class SampleDownloads:
 
     def part(self, file_role: str) -> Part:
         row = self.files[file_role]
-        return Part.stored(self.blobs.path(row.digest), size=row.size, digest=row.digest)
+        return Part.stored(self.blobs.local_path(row.digest), size=row.size, digest=row.digest)
 
     def mapset(self, source: str, resolution: str) -> MapSet:
         level = self._level(source, resolution)
@@ -352,18 +352,9 @@ def _default_licence(session) -> str:
         return licences.DEFAULT
 
 
-@lru_cache(maxsize=1024)
-def _manifest_json(path: str, digest: str) -> Any:
-    """A manifest blob's JSON (content-addressed, so cached by digest); None when unreadable."""
-    try:
-        return json.loads(Path(path).read_bytes())
-    except (OSError, ValueError):
-        return None
-
-
-def _parse_manifest(path: str, digest: str) -> dict[str, Any] | None:
+def _parse_manifest(blobs: BlobStore, digest: str) -> dict[str, Any] | None:
     """The manifest, None when it is not this version's."""
-    document = _manifest_json(path, digest)
+    document = read_json(blobs, digest)
     if not isinstance(document, dict) or document.get("format") != MANIFEST_FORMAT \
             or document.get("version") != MANIFEST_VERSION or not isinstance(document.get("sources"), dict):
         return None
@@ -390,7 +381,7 @@ def _load(catalogue: Catalogue, sample_id: str) -> SampleDownloads | None:
             updated_at=_utc(sample.updated_at), files=files, manifest=None, blobs=catalogue.blobs)
     manifest = files.get(MANIFEST_ROLE)
     if manifest is not None:
-        loaded.manifest = _parse_manifest(str(catalogue.blobs.path(manifest.digest)), manifest.digest)
+        loaded.manifest = _parse_manifest(catalogue.blobs, manifest.digest)
     return loaded
 
 
@@ -463,7 +454,8 @@ def _store(catalogue: Catalogue, sample_id: str, made: list[NewFile]) -> bool:
         # The replaced blobs are candidates for collection: a crash after the commit leaves them to the sweep.
         journal.record(old.values())
         for item, digest in items:
-            catalogue.blobs.place(digest, data=item.data)
+            catalogue.blobs.place(digest, data=item.data,
+                                     media_type=MEDIA_TYPES.get(item.extension, "application/octet-stream"))
         try:
             with catalogue.session() as session, session.begin():
                 lock_writes(session)
@@ -484,7 +476,8 @@ def _store(catalogue: Catalogue, sample_id: str, made: list[NewFile]) -> bool:
                 session.flush()
                 # A collection may have removed a blob found in place before the lock; put it back.
                 for item, digest in items:
-                    catalogue.blobs.place(digest, data=item.data)
+                    catalogue.blobs.place(digest, data=item.data,
+                                     media_type=MEDIA_TYPES.get(item.extension, "application/octet-stream"))
         except (_Gone, IntegrityError):
             catalogue.release(journal)  # the blobs nobody references go
             return False

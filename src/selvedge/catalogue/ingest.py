@@ -458,7 +458,7 @@ def _place(catalogue: Catalogue, sources: list[tuple[StoredFile, str]], *, annou
     """Put every blob in place (those already there are kept, and shared)."""
     shared = False
     for item, blob in sources:
-        new = catalogue.blobs.place(blob, data=item.data, source=item.path)
+        new = catalogue.blobs.place(blob, data=item.data, source=item.path, media_type=item.media_type)
         if announce and not new and not shared:
             shared = True
             faults.reached("blob-shared")

@@ -17,7 +17,8 @@ How a write stays consistent through a crash at any point:
 
 1. An ingest records an *intent* for every blob it will reference — an empty file named by the
    digest, created exclusively and fsynced, never rewritten — before it places any blob.
-2. It places each blob: written to ``tmp/``, fsynced, renamed into ``blobs/``.
+2. It places each blob: written to ``tmp/``, fsynced, renamed into ``blobs/`` — or, in an object
+   store (:mod:`selvedge.catalogue.blobs.s3`), uploaded under its digest once complete.
 3. It commits the rows in one transaction, which first takes the database's write lock and then
    checks, under it, that every blob is still in place (re-placing any a collection removed).
 4. It removes its journal.
@@ -28,12 +29,16 @@ its blobs; a crash before the commit leaves intents for every blob placed, which
 collects; a crash after it leaves referenced blobs and a journal the sweep simply removes.
 Nothing depends on an atomic rename of a journal, so the same protocol holds for an object store
 (records as put-if-absent objects), where only a blob's own upload must be all-or-nothing.
+
+With the blobs in an object store, the journals stay here in ``tmp/``: that protects in-flight
+blobs from the collections of processes on this machine (it reads their process ids).  Writers on
+several machines sharing one bucket need the journal in the bucket too (records as objects, a
+lease time instead of a process id); see the README's "Object storage".
 """
 
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import json
 import os
 import re
@@ -50,9 +55,13 @@ from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session, sessionmaker
 
 from selvedge.catalogue import faults
+from selvedge.catalogue.blobs import BlobStore, hash_file, open_blob_store
+from selvedge.catalogue.blobs.folder import fsync_dir as _fsync_dir
 from selvedge.catalogue.fields import FIELDS, FieldRegistry
 from selvedge.catalogue.models import CatalogueState, SampleFile
 from selvedge.errors import InputError
+
+__all__ = ["BlobStore", "Catalogue", "hash_file", "lock_writes", "open_catalogue"]
 
 DATABASE_FILE = "catalogue.db"
 MIGRATIONS = Path(__file__).with_name("migrations")
@@ -75,15 +84,6 @@ def _sqlite_pragmas(dbapi_connection, _record) -> None:
     cursor.execute("PRAGMA synchronous = NORMAL")
     cursor.execute("PRAGMA busy_timeout = 10000")
     cursor.close()
-
-
-def hash_file(path: Path, hasher=None):
-    """``hasher`` (default a new SHA-256) updated with the file's content, read in 1 MiB chunks."""
-    hasher = hasher if hasher is not None else hashlib.sha256()
-    with open(path, "rb") as handle:
-        for chunk in iter(lambda: handle.read(1 << 20), b""):
-            hasher.update(chunk)
-    return hasher
 
 
 def lock_writes(session: Session) -> None:
@@ -110,15 +110,6 @@ def _owner(name: str) -> int | None:
     """The process id in a ``tmp/`` entry's name, or None for a name without one."""
     match = _OWNED.match(name)
     return int(match.group(2)) if match else None
-
-
-def _fsync_dir(folder: Path) -> None:
-    """Make the names in ``folder`` durable (a new entry survives a power cut once this returns)."""
-    fd = os.open(folder, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 def _write_once(path: Path) -> None:
@@ -233,89 +224,6 @@ def _remove_journal(folder: Path) -> None:
 
 
 @dataclass
-class BlobStore:
-    """Files by content: ``blobs/<first two hex digits>/<sha256>``."""
-
-    root: Path
-    staging: Path
-
-    def path(self, digest: str) -> Path:
-        if not _DIGEST.fullmatch(digest):
-            raise InputError(f"{digest!r} is not a content digest")
-        return self.root / digest[:2] / digest
-
-    def exists(self, digest: str) -> bool:
-        return self.path(digest).is_file()
-
-    def place(self, digest: str, *, data: bytes | None = None, source: Path | None = None) -> bool:
-        """Put the content ``digest`` names in place (from ``data`` or the file ``source``).
-
-        Returns whether it was new (False when it was in place already).  The bytes are written
-        to ``tmp/``, fsynced and renamed into place, so a blob is complete or absent; content
-        that does not hash to ``digest`` (a source changed since it was hashed) is refused.
-        """
-        target = self.path(digest)
-        if target.is_file():
-            return False
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, name = tempfile.mkstemp(dir=self.staging, prefix=f"blob-{os.getpid()}-")
-        try:
-            with os.fdopen(fd, "wb") as handle:
-                written = _write_content(handle, data, source)
-                handle.flush()
-                os.fsync(handle.fileno())
-            if written != digest:
-                raise InputError(f"{source or 'content'} changed while it was being stored; store it again")
-            faults.reached("blob-temp-written")
-            os.chmod(name, 0o644)
-            os.replace(name, target)
-        except BaseException:
-            Path(name).unlink(missing_ok=True)
-            raise
-        _fsync_dir(target.parent)
-        faults.reached("blob-placed")
-        return True
-
-    def put_bytes(self, data: bytes) -> tuple[str, bool]:
-        """Store ``data``; returns (digest, whether it was new)."""
-        digest = hashlib.sha256(data).hexdigest()
-        return digest, self.place(digest, data=data)
-
-    def put_file(self, path: Path) -> tuple[str, bool]:
-        """Store a file's content; returns (digest, whether it was new)."""
-        digest = hash_file(path).hexdigest()
-        return digest, self.place(digest, source=path)
-
-    def remove(self, digest: str) -> bool:
-        """Remove a blob; returns whether it was there.  Only :meth:`Catalogue.collect` should."""
-        try:
-            self.path(digest).unlink()
-        except FileNotFoundError:
-            return False
-        return True
-
-    def digests(self) -> Iterator[str]:
-        """Every stored blob's digest."""
-        for shard in self.root.glob("??"):
-            yield from (blob.name for blob in shard.iterdir() if _DIGEST.fullmatch(blob.name))
-
-
-def _write_content(handle, data: bytes | None, source: Path | None) -> str:
-    """Write ``data`` or the file ``source`` to ``handle``; returns the SHA-256 of what was written."""
-    hasher = hashlib.sha256()
-    if data is not None:
-        hasher.update(data)
-        handle.write(data)
-        return hasher.hexdigest()
-    assert source is not None, "content comes from data or a source file"
-    with open(source, "rb") as reader:
-        for chunk in iter(lambda: reader.read(1 << 20), b""):
-            hasher.update(chunk)
-            handle.write(chunk)
-    return hasher.hexdigest()
-
-
-@dataclass
 class Catalogue:
     """An open catalogue: where it is, its database and its blobs."""
 
@@ -340,6 +248,7 @@ class Catalogue:
 
             release_generation_reader(self.engine)
             self.engine.dispose()
+            self.blobs.close()
             self._closed = True
 
     @contextlib.contextmanager
@@ -454,7 +363,7 @@ def default_url(root: Path) -> str:
     return f"sqlite:///{(Path(root) / DATABASE_FILE).resolve()}"
 
 
-def open_catalogue(root: Path, *, url: str | None = None, create: bool = True,
+def open_catalogue(root: Path, *, url: str | None = None, blob_url: str | None = None, create: bool = True,
                    fields: FieldRegistry = FIELDS) -> Catalogue:
     """Open (creating and migrating if needed) the catalogue at ``root``.
 
@@ -464,6 +373,9 @@ def open_catalogue(root: Path, *, url: str | None = None, create: bool = True,
         Catalogue folder (blobs and, by default, the SQLite database).
     url : str, optional
         SQLAlchemy database URL; default SQLite in ``root``.
+    blob_url : str, optional
+        Where the blobs are (:func:`selvedge.catalogue.blobs.open_blob_store`): default ``root/blobs``;
+        ``s3://bucket/prefix`` for an object store.  The journals stay in ``root/tmp`` either way.
     create : bool
         Create the folder when missing; otherwise a missing catalogue is an error.
     fields : FieldRegistry
@@ -479,6 +391,7 @@ def open_catalogue(root: Path, *, url: str | None = None, create: bool = True,
         raise InputError(f"{root} is a file, not a catalogue folder")
     for sub in ("blobs", "tmp"):
         (root / sub).mkdir(exist_ok=True)
+    blobs = open_blob_store(blob_url, root)
     url = url or default_url(root)
     engine = create_engine(url, pool_pre_ping=True)
     if engine.dialect.name == "sqlite":
@@ -489,7 +402,7 @@ def open_catalogue(root: Path, *, url: str | None = None, create: bool = True,
         url=url,
         engine=engine,
         sessions=sessionmaker(engine, expire_on_commit=False),
-        blobs=BlobStore(root / "blobs", root / "tmp"),
+        blobs=blobs,
         fields=fields,
     )
     catalogue.sweep()

@@ -23,7 +23,7 @@ def _blob(catalogue: Catalogue, files: dict, role: str) -> Path:
     item = files.get(role)
     if item is None:
         raise InputError(f"the sample has no {role} file; re-ingest it")
-    return catalogue.blobs.path(item.digest)
+    return catalogue.blobs.local_path(item.digest)  # the image decoders read files
 
 
 def material_from_sample(catalogue: Catalogue, sample_id: str, *, tile: bool = False) -> Material:

@@ -9,12 +9,11 @@ SHA-256 of every map it holds).
 
 from __future__ import annotations
 
-import json
 from dataclasses import replace
-from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+from selvedge.catalogue.blobs import BlobStore, read_json
 from selvedge.catalogue.downloads import SampleDownloads, file_name, sample_downloads, source_for
 from selvedge.catalogue.store import Catalogue
 from selvedge.errors import InputError
@@ -60,16 +59,12 @@ def sample_shading(downloads: SampleDownloads) -> dict[str, Any] | None:
     row = downloads.files.get("capture/record")
     if row is None:
         return None
-    value = _record_material(str(downloads.blobs.path(row.digest)), row.digest)
+    value = _record_material(downloads.blobs, row.digest)
     return dict(value) if value is not None else None
 
 
-@lru_cache(maxsize=1024)
-def _record_material(path: str, digest: str) -> dict[str, Any] | None:
-    try:
-        record = json.loads(Path(path).read_bytes())
-    except (OSError, ValueError):
-        return None
+def _record_material(blobs: BlobStore, digest: str) -> dict[str, Any] | None:
+    record = read_json(blobs, digest)
     value = record.get("material") if isinstance(record, dict) else None
     return value if isinstance(value, dict) and value.get("model") else None
 

@@ -15,6 +15,7 @@ import selvedge
 from selvedge.catalogue.fields import FIELDS, FieldRegistry
 from selvedge.catalogue import search
 from selvedge.catalogue.index import current_index, engine_index_cache
+from selvedge.catalogue.blobs import check_blob_url
 from selvedge.catalogue.store import open_catalogue
 from selvedge.errors import InputError
 from selvedge.server import errors, present
@@ -110,10 +111,12 @@ def create_app(settings: Settings | None = None, *, fields: FieldRegistry = FIEL
     settings = settings or Settings()
     if settings.web_dist is not None and not settings.web_dist.is_dir():
         raise InputError(f"{settings.web_dist}: no built front end here (web_dist must be a folder with index.html)")
+    check_blob_url(settings.blob_url)  # a bad URL, missing bucket or refused credentials stop the start here
 
     @contextlib.asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        catalogue = open_catalogue(settings.catalogue, url=settings.database_url, fields=fields)
+        catalogue = open_catalogue(settings.catalogue, url=settings.database_url, blob_url=settings.blob_url,
+                                   fields=fields)
         app.state.catalogue = catalogue
         # Result cards for the app's own root (a proxy prefix adds its own cards on first use).
         engine_index_cache(catalogue.engine, fields).prepare = functools.partial(

@@ -15,6 +15,7 @@ from typing import Annotated, Any
 from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
+from selvedge.catalogue.blobs import blob_url_help
 from selvedge.catalogue.uploads import UploadLimits
 
 _DEFAULTS = UploadLimits()
@@ -31,6 +32,11 @@ class Settings(BaseSettings):
     catalogue: Path = Field(Path("catalogue"), description="Catalogue folder (database, blobs, staging).")
     database_url: str | None = Field(
         None, description="SQLAlchemy database URL; default the SQLite database inside the catalogue folder."
+    )
+    blob_url: str | None = Field(None, description=blob_url_help())
+    blob_redirect: bool = Field(
+        False, description="Answer /files of a remote blob store with a 307 to a presigned URL of the object (valid "
+                           "an hour) instead of streaming it through the server.",
     )
     host: str = Field("127.0.0.1", description="Interface to listen on.")
     port: int = Field(8000, ge=0, le=65535, description="TCP port (0: any free port).")
