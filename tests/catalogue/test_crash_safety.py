@@ -141,6 +141,8 @@ def assert_whole(root: Path) -> dict[str, set[str]]:
         assert referenced - stored == set(), "a sample lacks a blob"
         assert stored - referenced == set(), "an orphan blob (no row references it)"
         assert list(catalogue.tmp.iterdir()) == [], "something was left in tmp/"
+        if BLOB_URLS.get(root):
+            assert list((root / "blobs").iterdir()) == [], "a blob of an S3 catalogue went to its folder"
     finally:
         catalogue.close()
     return files
