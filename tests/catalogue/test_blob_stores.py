@@ -12,11 +12,11 @@ from pathlib import Path
 import httpx
 import pytest
 
-from selvedge.catalogue.blobs import BlobMissing, check_blob_url, open_blob_store
+from selvedge.catalogue.blobs import KINDS, BlobMissing, blob_url_help, check_blob_url, open_blob_store
 from selvedge.catalogue.blobs.s3 import SINGLE_PUT_BYTES
 from selvedge.catalogue.store import Journal, open_catalogue
 from selvedge.errors import InputError
-from tests.s3server import SECRET
+from tests.s3server import REPO, SECRET
 
 SELVEDGE = Path(sys.executable).with_name("selvedge")
 #: A blob that goes up as a multipart upload (more than one part) and streams in several pieces.
@@ -188,3 +188,15 @@ def test_the_server_refuses_to_start_on_a_missing_bucket(s3_server, tmp_path):
     run = subprocess.run([str(SELVEDGE), "serve", "--catalogue", str(tmp_path), "--port", "1",
                           "--blob-url", "s3://no-such-bucket/blobs"], capture_output=True, text=True, timeout=120)
     assert run.returncode == 2 and "no such bucket" in run.stderr and "Traceback" not in run.stderr
+
+
+def test_the_kinds_are_declared_once():
+    """The README's table and the --blob-url help name every kind the registry declares, as it words them."""
+    readme = (REPO / "README.md").read_text()
+    section = readme[readme.index("## Object storage"):readme.index("## HTTP API")]
+    rows = [line for line in section.splitlines() if line.startswith("| ") and "`" in line]
+    assert rows == [f"| {kind.name} | `{kind.example}` | {kind.summary} |" for kind in KINDS]
+    assert all(kind.example in blob_url_help() for kind in KINDS)
+    run = subprocess.run([str(SELVEDGE), "gc", "--help"], capture_output=True, text=True,
+                         env={**os.environ, "COLUMNS": "400"})
+    assert "--blob-url" in run.stdout and "s3://bucket/prefix" in run.stdout
