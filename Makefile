@@ -106,7 +106,7 @@ $(VEGETA_STAMP):
 
 # Benchmarks (not part of `make test`): the capture engine, its solvers, light calibration and real-rig figures,
 # the measured material's fit and re-solve,
-# the catalogue service, the 3D viewer, the exports, the catalogue page.
+# the catalogue service, the 3D viewer, the exports, the catalogue page, the blob stores (folder against S3).
 # Each exits non-zero when it misses a target or cannot run; all run, and the target fails if any did.
 bench: install bench-tools
 	@status=0; \
@@ -120,6 +120,7 @@ bench: install bench-tools
 	$(PY) bench/interchange/run.py || status=1; \
 	$(PY) bench/pages/run.py || status=1; \
 	$(PY) bench/search/run.py || status=1; \
+	$(PY) bench/blobs/run.py || status=1; \
 	exit $$status
 
 # Regenerate requirements.lock on Python 3.11 (needs uv in the venv: pip install uv).
