@@ -506,6 +506,14 @@ def ingest(
     meta: Annotated[Optional[list[str]], typer.Option("--meta", help="Metadata key=value (repeatable).")] = None,
     pixel_size: Annotated[Optional[float], typer.Option(help="Pixel size in mm, for captures that lack it.")] = None,
     method: Annotated[Optional[str], typer.Option(help="Solver: ls or robust.")] = None,
+    scheduler: Annotated[Optional[str], typer.Option(
+        envvar="DASK_SCHEDULER_ADDRESS", metavar="local|tcp://HOST:PORT",
+        help="Run the captures as Dask tasks: 'local' starts worker processes here, an address connects "
+             "to a running cluster. A failed capture does not stop the batch.")] = None,
+    workers: Annotated[Optional[int], typer.Option(
+        help="Worker processes of --scheduler local (default: the cores), one capture at a time each.")] = None,
+    memory_limit: Annotated[str, typer.Option(
+        help="Memory of each local worker, e.g. 2GB (default auto: the machine's memory shared equally).")] = "auto",
 ) -> None:
     """Capture folders and add them to the catalogue (identical captures are not added twice)."""
     from selvedge.catalogue.ingest import ingest_capture
@@ -516,6 +524,14 @@ def ingest(
         fail("--name names one sample; give one folder with it, or set names in each capture.toml")
     metadata = parse_meta_options(meta or [])
     normalise_metadata(metadata)  # refuse bad values before any work
+    if scheduler is None and (workers is not None or memory_limit != "auto"):
+        fail("--workers and --memory-limit size a Dask cluster; give --scheduler local with them")
+    if scheduler is not None:
+        from selvedge.batchcli import ingest_batch
+
+        ingest_batch(folders, catalogue=catalogue, database_url=database_url, scheduler=scheduler, workers=workers,
+                     memory_limit=memory_limit, name=name, metadata=metadata, pixel_size=pixel_size, method=method)
+        return
     # What an interruption reports: the folders done, the one it stopped (whose
     # ingest leaves nothing: the catalogue removes what it had placed), the rest.
     done_added: list[str] = []

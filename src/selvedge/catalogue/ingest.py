@@ -85,6 +85,12 @@ def source_digest(folder: Path, *, also: tuple[Path, ...] = ()) -> str:
     return hasher.hexdigest()
 
 
+def capture_digest(spec, folder: Path) -> str:
+    """The fingerprint of a capture as its sample stores it (``source_digest``): the folder's files and
+    the calibration files ``spec`` (:func:`~selvedge.capture.formats.read_capture_folder`) names."""
+    return source_digest(folder, also=_calibration_files(spec))
+
+
 def _calibration_files(spec) -> tuple[Path, ...]:
     calibration = spec.calibration
     if calibration is None:
@@ -267,7 +273,7 @@ def ingest_capture(
     """
     folder = Path(folder)
     spec = read_capture_folder(folder, outside_files=outside_files)
-    digest = source_digest(folder, also=_calibration_files(spec))
+    digest = capture_digest(spec, folder)
     existing = find_ingested(catalogue, digest=digest)
     if existing is not None:
         return existing
