@@ -80,7 +80,8 @@ def ingest_batch(folders: list[Path], *, catalogue: Path, database_url: str | No
             batch.close_client(client)
         store.close()
     _Activity.set("")
-    out.print(summary_table(outcomes))
+    # Not wrapped to 80 columns when written to a file or a pipe: each folder's reason stays on its line.
+    out.print(summary_table(outcomes), width=None if out.is_terminal else 240)
     tally = batch.counts(outcomes)
     out.print(f"{tally['added']} added, {tally['exists']} already in {catalogue}, {tally['failed']} failed")
     if outcomes and tally["failed"] == len(outcomes):
@@ -90,8 +91,9 @@ def ingest_batch(folders: list[Path], *, catalogue: Path, database_url: str | No
 def summary_table(outcomes: list[batch.CaptureOutcome]) -> Table:
     """One row per folder: what became of it, its sample, and why it failed."""
     table = Table(title=None, show_edge=False, pad_edge=False)
-    for column in ("folder", "outcome", "sample", "detail"):
-        table.add_column(column, overflow="fold")
+    for column in ("folder", "outcome", "sample"):
+        table.add_column(column, no_wrap=True)
+    table.add_column("detail", overflow="fold")
     order = {"failed": 0, "added": 1, "exists": 2}
     for item in sorted(outcomes, key=lambda o: (order[o.status], o.folder)):
         detail = item.reason or ""

@@ -188,7 +188,10 @@ def ingest_task(task: CaptureTask) -> CaptureOutcome:
 
     pin_threads()
     worker = f"{socket.gethostname()}:{os.getpid()}"
-    catalogue = open_catalogue(Path(task.root), url=task.url, create=False)
+    try:
+        catalogue = open_catalogue(Path(task.root), url=task.url, create=False)
+    except InputError as exc:  # no catalogue folder on this worker's host
+        return CaptureOutcome(task.folder, "failed", reason=failure_reason(exc), worker=worker)
     try:
         options = task.options
         result = ingest_capture(
@@ -358,9 +361,13 @@ def reach_warnings(catalogue: Catalogue, client: Client, folders: Sequence[str])
         return []
     where = f"workers on {', '.join(remote[:3])}{' …' if len(remote) > 3 else ''}"
     found = []
-    if catalogue.engine.dialect.name == "sqlite" and not on_network_filesystem(Path(catalogue.root)):
-        found.append(f"the catalogue's SQLite database is on this machine's local disk: {where} cannot reach it "
-                     "(use --database-url postgresql+psycopg://...)")
+    url = catalogue.engine.url
+    if url.get_backend_name() == "sqlite":
+        found.append(f"the catalogue's database is SQLite in a file: {where} cannot share it (not safely even on a "
+                     "network file system); use --database-url postgresql+psycopg://HOST/DB")
+    elif not url.host or _is_this_host(url.host):
+        found.append(f"the database URL names this machine ({url.host or 'a local socket'}): {where} would "
+                     "connect to their own; give a host name they reach")
     if not on_network_filesystem(Path(catalogue.root)):
         found.append(f"the catalogue's blobs ({catalogue.root}) are on this machine's local disk: {where} cannot "
                      "reach them (use a shared file system mounted at the same path, or an object store)")
