@@ -7,10 +7,12 @@ why), 1 when every folder failed, 2 for a usage error (one line on stderr, as ev
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
@@ -81,7 +83,8 @@ def ingest_batch(folders: list[Path], *, catalogue: Path, database_url: str | No
         store.close()
     _Activity.set("")
     # Not wrapped to 80 columns when written to a file or a pipe: each folder's reason stays on its line.
-    out.print(summary_table(outcomes), width=None if out.is_terminal else 240)
+    table_out = out if out.is_terminal else Console(file=out.file, highlight=False, width=2000)
+    table_out.print(summary_table(outcomes))
     tally = batch.counts(outcomes)
     out.print(f"{tally['added']} added, {tally['exists']} already in {catalogue}, {tally['failed']} failed")
     if outcomes and tally["failed"] == len(outcomes):
@@ -96,7 +99,7 @@ def summary_table(outcomes: list[batch.CaptureOutcome]) -> Table:
     table.add_column("detail", overflow="fold")
     order = {"failed": 0, "added": 1, "exists": 2}
     for item in sorted(outcomes, key=lambda o: (order[o.status], o.folder)):
-        detail = item.reason or ""
+        detail = (item.reason or "").replace(item.folder + os.sep, "")  # the folder is in the first column
         if item.warnings:
             detail = "; ".join(filter(None, [detail, f"{len(item.warnings)} warning(s)"]))
         table.add_row(Path(item.folder).name, STATUS_WORDS[item.status], item.sample_id or "",

@@ -335,7 +335,7 @@ def connect(scheduler: str, *, workers: int | None = None, memory_limit: str | i
         raise InputError(f"--workers {count}: give at least one worker")
     cluster = LocalCluster(
         n_workers=count, threads_per_worker=1, processes=True, memory_limit=memory_limit,
-        dashboard_address=None, silence_logs=logging.CRITICAL if quiet else logging.WARNING,
+        dashboard_address=":0", silence_logs=logging.CRITICAL if quiet else logging.WARNING,
     )
     client = Client(cluster)
     client._selvedge_cluster = cluster  # type: ignore[attr-defined]  # closed with the client (close_client)
