@@ -62,6 +62,8 @@ RETRIES = 2
 #: measured with ``/usr/bin/time -v`` (bench/ingest/results.md).  A worker needs this plus its own ~150 MiB,
 #: under the 80% of ``memory_limit`` at which Dask pauses a worker: 0.5 GB for 512², 1.6 GB for 2048².
 INGEST_PEAK_MIB = {512: 250, 2048: 1034}
+#: The Dask setting that would start workers with a malloc trim threshold (see :func:`connect`).
+TRIM_CONFIG = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
 #: File systems that another host can mount: a catalogue folder on one is reachable from remote workers.
 NETWORK_FILESYSTEMS = frozenset({"nfs", "nfs4", "cifs", "smb3", "smbfs", "ceph", "glusterfs", "lustre", "gpfs",
                                  "beegfs", "fuse.sshfs", "fuse.s3fs", "fuse.juicefs", "fuse.cephfs", "9p"})
@@ -321,6 +323,7 @@ def connect(scheduler: str, *, workers: int | None = None, memory_limit: str | i
     """
     import logging
 
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler != LOCAL:
@@ -333,10 +336,14 @@ def connect(scheduler: str, *, workers: int | None = None, memory_limit: str | i
     count = workers if workers is not None else (os.cpu_count() or 1)
     if count < 1:
         raise InputError(f"--workers {count}: give at least one worker")
-    cluster = LocalCluster(
-        n_workers=count, threads_per_worker=1, processes=True, memory_limit=memory_limit,
-        dashboard_address=":0", silence_logs=logging.CRITICAL if quiet else logging.WARNING,
-    )
+    # Dask starts its workers with MALLOC_TRIM_THRESHOLD_=65536 (to hand freed memory back at once); for
+    # an ingest, whose arrays are many and large, that makes every allocation a fresh mmap and triples the
+    # CPU a capture costs (6.2 s against 2.2 s at 512²).  Unset, glibc's own adaptive threshold applies.
+    with dask.config.set({TRIM_CONFIG: None}):
+        cluster = LocalCluster(
+            n_workers=count, threads_per_worker=1, processes=True, memory_limit=memory_limit,
+            dashboard_address=":0", silence_logs=logging.CRITICAL if quiet else logging.WARNING,
+        )
     client = Client(cluster)
     client._selvedge_cluster = cluster  # type: ignore[attr-defined]  # closed with the client (close_client)
     return client
