@@ -60,7 +60,8 @@ SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
 RETRIES = 2
 #: Peak resident memory (MiB) of one ``selvedge ingest`` process by image side (8 lights, 16-bit RGB PNG),
 #: measured with ``/usr/bin/time -v`` (bench/ingest/results.md).  A worker needs this plus its own ~150 MiB,
-#: under the 80% of ``memory_limit`` at which Dask pauses a worker: 0.5 GB for 512², 1.6 GB for 2048².
+#: under the 80% of ``memory_limit`` at which Dask pauses a worker: 0.6 GB for 512² (a worker's peak over
+#: 40 captures was 371–414 MiB), 2 GB for 2048².
 INGEST_PEAK_MIB = {512: 250, 2048: 1034}
 #: The Dask setting that would start workers with a malloc trim threshold (see :func:`connect`).
 TRIM_CONFIG = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
