@@ -23,8 +23,8 @@ from selvedge.errors import InputError
 STATUS_WORDS = {"added": "added", "exists": "already there", "failed": "failed"}
 
 
-def ingest_batch(folders: list[Path], *, catalogue: Path, database_url: str | None, scheduler: str,
-                 workers: int | None, memory_limit: str, name: str | None, metadata: Mapping[str, Any],
+def ingest_batch(folders: list[Path], *, catalogue: Path, database_url: str | None, blob_url: str | None,
+                 scheduler: str, workers: int | None, memory_limit: str, name: str | None, metadata: Mapping[str, Any],
                  pixel_size: float | None, method: str | None) -> None:
     from selvedge.catalogue.store import open_catalogue
 
@@ -43,13 +43,13 @@ def ingest_batch(folders: list[Path], *, catalogue: Path, database_url: str | No
                 "finished (a capture cut short leaves nothing)")
 
     _Activity.set(f"opening the catalogue {catalogue}", outcome)
-    store = open_catalogue(catalogue, url=database_url)
+    store = open_catalogue(catalogue, url=database_url, blob_url=blob_url)
     client = None
     try:
         options = batch.IngestOptions(name=name, metadata=dict(metadata), pixel_size_mm=pixel_size, method=method)
         with _bar() as bar:
             step = bar.add_task("Fingerprinting", total=len(folders), failed="")
-            plan = batch.plan_batch(store, folders, options=options,
+            plan = batch.plan_batch(store, folders, options=options, blob_url=blob_url,
                                     progress=lambda done, _total: bar.update(step, completed=done))
         total[0] = plan.total
         if plan.tasks:

@@ -534,8 +534,9 @@ def ingest(
     if scheduler is not None:
         from selvedge.batchcli import ingest_batch
 
-        ingest_batch(folders, catalogue=catalogue, database_url=database_url, scheduler=scheduler, workers=workers,
-                     memory_limit=memory_limit, name=name, metadata=metadata, pixel_size=pixel_size, method=method)
+        ingest_batch(folders, catalogue=catalogue, database_url=database_url, blob_url=blob_url, scheduler=scheduler,
+                     workers=workers, memory_limit=memory_limit, name=name, metadata=metadata, pixel_size=pixel_size,
+                     method=method)
         return
     # What an interruption reports: the folders done, the one it stopped (whose
     # ingest leaves nothing: the catalogue removes what it had placed), the rest.

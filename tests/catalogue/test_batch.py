@@ -29,7 +29,8 @@ LIGHTS = 5
 
 
 @pytest.fixture(scope="module")
-def client():
+def client(s3_server):
+    # Started after the S3 server, so the workers inherit its AWS_* variables, as a user's would.
     client = batch.connect(batch.LOCAL, workers=2)
     try:
         yield client
@@ -55,9 +56,9 @@ def outcomes_by_name(outcomes: list[batch.CaptureOutcome]) -> dict[str, batch.Ca
     return {Path(outcome.folder).name: outcome for outcome in outcomes}
 
 
-def assert_whole(root: Path, digests: set[str]) -> None:
+def assert_whole(root: Path, digests: set[str], *, blob_url: str | None = None) -> None:
     """Reopened (and so swept): one sample per capture, no orphan blob, no journal or temporary left."""
-    catalogue = open_catalogue(root)
+    catalogue = open_catalogue(root, blob_url=blob_url)
     try:
         with catalogue.session() as session:
             rows = session.execute(select(Sample.source_digest, func.count()).group_by(Sample.source_digest)).all()
@@ -110,6 +111,24 @@ def test_a_failed_capture_does_not_stop_the_batch_and_a_rerun_finds_everything(c
     finally:
         catalogue.close()
     assert_whole(root, digests)
+
+
+def test_workers_write_the_blobs_to_the_object_store(client, captures, s3_server, tmp_path):
+    root = tmp_path / "catalogue"
+    blob_url = f"s3://{s3_server.create_bucket()}/blobs"
+    good = [captures["good0"], captures["good3"]]
+    catalogue = open_catalogue(root, blob_url=blob_url)
+    try:
+        plan = batch.plan_batch(catalogue, good, blob_url=blob_url)
+        assert {task.blob_url for task in plan.tasks} == {blob_url}
+        outcomes = batch.run_batch(client, plan)
+        assert [o.status for o in outcomes] == ["added", "added"], outcomes
+        assert catalogue.blobs.kind == "s3" and len(list(catalogue.blobs.digests())) > 0
+    finally:
+        catalogue.close()
+    in_folder = [path for path in (root / "blobs").rglob("*") if path.is_file()]
+    assert in_folder == [], "a blob went to the catalogue folder, not the bucket"
+    assert_whole(root, {batch.fingerprint(folder) for folder in good}, blob_url=blob_url)
 
 
 def _wait_for(path: Path, running, limit_s: float = 240.0) -> None:

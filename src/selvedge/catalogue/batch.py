@@ -89,6 +89,9 @@ class CaptureTask:
     root: str
     url: str
     options: IngestOptions = field(default_factory=IngestOptions)
+    #: The blob store's URL (None: the catalogue folder's own); its credentials come from the worker's
+    #: environment (``AWS_*``), never over the wire.
+    blob_url: str | None = None
 
 
 @dataclass(frozen=True)
@@ -128,14 +131,15 @@ def fingerprint(folder: Path) -> str:
 
 
 def plan_batch(catalogue: Catalogue, folders: Iterable[Path], *, options: IngestOptions | None = None,
-               progress: Callable[[int, int], None] | None = None) -> BatchPlan:
+               blob_url: str | None = None, progress: Callable[[int, int], None] | None = None) -> BatchPlan:
     """One task per capture not yet in ``catalogue``; the others decided now.
 
     A folder whose capture is in already is ``exists``; one that cannot be read (no capture there,
     a bad ``capture.toml``) is ``failed``; a folder with the same content as an earlier one of the
     batch is not captured twice (its outcome follows the earlier one's).  Paths are made absolute,
     so a worker started elsewhere finds them; the catalogue must be open (created and migrated)
-    before workers open it.  ``progress(done, total)`` is called after each folder.
+    before workers open it, at ``blob_url`` (as it was opened).  ``progress(done, total)`` is called after
+    each folder.
     """
     from selvedge.catalogue.ingest import find_ingested
 
@@ -161,7 +165,7 @@ def plan_batch(catalogue: Catalogue, folders: Iterable[Path], *, options: Ingest
         if existing is not None:
             plan.decided.append(CaptureOutcome(folder, "exists", existing.sample_id, existing.name))
         else:
-            plan.tasks.append(CaptureTask(folder, digest, root, url, options))
+            plan.tasks.append(CaptureTask(folder, digest, root, url, options, blob_url))
     if progress is not None:
         progress(len(folders), len(folders))
     return plan
@@ -192,7 +196,7 @@ def ingest_task(task: CaptureTask) -> CaptureOutcome:
     pin_threads()
     worker = f"{socket.gethostname()}:{os.getpid()}"
     try:
-        catalogue = open_catalogue(Path(task.root), url=task.url, create=False)
+        catalogue = open_catalogue(Path(task.root), url=task.url, blob_url=task.blob_url, create=False)
     except InputError as exc:  # no catalogue folder on this worker's host
         return CaptureOutcome(task.folder, "failed", reason=failure_reason(exc), worker=worker)
     try:
@@ -376,8 +380,8 @@ def reach_warnings(catalogue: Catalogue, client: Client, folders: Sequence[str])
     elif not url.host or _is_this_host(url.host):
         found.append(f"the database URL names this machine ({url.host or 'a local socket'}): {where} would "
                      "connect to their own; give a host name they reach")
-    if not on_network_filesystem(Path(catalogue.root)):
-        found.append(f"the catalogue's blobs ({catalogue.root}) are on this machine's local disk: {where} cannot "
+    if catalogue.blobs.kind == "folder" and not on_network_filesystem(Path(catalogue.blobs.location)):
+        found.append(f"the catalogue's blobs ({catalogue.blobs.location}) are on this machine's local disk: {where} cannot "
                      "reach them (use a shared file system mounted at the same path, or an object store)")
     local = [folder for folder in folders if not on_network_filesystem(Path(folder))]
     if local:
