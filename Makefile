@@ -8,6 +8,9 @@ DEMO_DIR ?= demo-out
 # Debian's Chromium, for the browser tests (tests/browser drive it through Playwright; Playwright's own
 # browser downloads are never used: `playwright install` cannot reach its servers here).
 CHROMIUM ?= /usr/bin/chromium
+# Debian's PostgreSQL 15 server binaries, for the catalogue tests' throw-away servers (tests/pgserver.py
+# runs initdb and pg_ctl from here; no server is installed as a service or started by make).
+PG_BIN ?= /usr/lib/postgresql/15/bin
 # The web front end (web/): its npm packages, and its build into the Python package, which
 # `selvedge serve` serves by default.
 WEB := web
@@ -17,7 +20,7 @@ FRONTEND_SOURCES := $(shell find $(WEB)/src) $(addprefix $(WEB)/,index.html benc
 
 .PHONY: install demo test bench bench-tools lock clean
 
-install: $(STAMP) $(CHROMIUM) $(FRONTEND)/index.html
+install: $(STAMP) $(CHROMIUM) $(PG_BIN)/pg_ctl $(FRONTEND)/index.html
 
 # Rebuilt only when the lock or the package metadata change.
 $(STAMP): requirements.lock pyproject.toml
@@ -35,6 +38,17 @@ $(CHROMIUM):
 	apt-get update
 	DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends chromium
 	@test -x $(CHROMIUM) || { echo "apt-get installed chromium but $(CHROMIUM) is still missing" >&2; exit 1; }
+
+# Installed only when missing, like Chromium.  The package's own cluster (and the service that starts it) is
+# not used: the tests make and stop their own servers.
+$(PG_BIN)/pg_ctl:
+	@if [ "$$(id -u)" != 0 ]; then \
+		echo "$(PG_BIN)/pg_ctl is missing and installing it needs root: run 'sudo apt-get update && sudo apt-get install -y --no-install-recommends postgresql-15', then make again" >&2; \
+		exit 1; \
+	fi
+	apt-get update
+	DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends postgresql-15
+	@test -x $(PG_BIN)/pg_ctl || { echo "apt-get installed postgresql-15 but $(PG_BIN)/pg_ctl is still missing" >&2; exit 1; }
 
 # `npm ci` again only when the lock changes (it empties node_modules, then the stamp is written).
 $(NPM_STAMP): $(WEB)/package-lock.json

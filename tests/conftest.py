@@ -13,6 +13,9 @@ from selvedge.maps.io import write_png
 REPO = Path(__file__).resolve().parents[1]
 SHARED_DATA = REPO.parent / "shared" / "data"
 
+#: The ``backend`` fixture (SQLite and a throw-away PostgreSQL server per worker) for catalogue tests.
+pytest_plugins = ["tests.pgserver"]
+
 
 @pytest.fixture(scope="session")
 def shared_data() -> Path:

@@ -268,31 +268,34 @@ def test_synth_then_demo(tmp_path):
     assert again.returncode == 0 and "(15 samples)" in again.stdout
 
 
-def test_export_and_import(tmp_path):
+def test_export_and_import(backend, tmp_path):
     assert run("synth", tmp_path / "rib", "--kind", "rib", "--size", "96").returncode == 0
     catalogue, other = tmp_path / "catalogue", tmp_path / "other"
-    ingest = run("ingest", tmp_path / "rib", "--catalogue", catalogue, "--meta", "supplier=Sole")
+    ingest = run("ingest", tmp_path / "rib", "--catalogue", catalogue, *backend.cli(catalogue), "--meta", "supplier=Sole")
     assert ingest.returncode == 0, ingest.stderr
     sample_id = ingest.stdout.split()[1]
     for fmt, name in (("zip", "rib.zip"), ("glb", "rib.glb")):
-        done = run("export", sample_id, "--format", fmt, "-o", tmp_path / name, "--catalogue", catalogue)
+        done = run("export", sample_id, "--format", fmt, "-o", tmp_path / name, "--catalogue", catalogue,
+                   *backend.cli(catalogue))
         assert done.returncode == 0, done.stderr
         assert (tmp_path / name).stat().st_size > 1000 and str(tmp_path / name) in done.stdout
-    imported = run("import", tmp_path / "rib.zip", "--catalogue", other, "--name", "Rib again")
+    imported = run("import", tmp_path / "rib.zip", "--catalogue", other, *backend.cli(other), "--name", "Rib again")
     assert imported.returncode == 0, imported.stderr
     assert imported.stdout.startswith("added") and "Rib again" in imported.stdout
-    assert run("import", tmp_path / "rib.zip", "--catalogue", other).stdout.startswith("exists")
+    assert run("import", tmp_path / "rib.zip", "--catalogue", other, *backend.cli(other)).stdout.startswith("exists")
 
-    assert_user_error(run("export", "no-such-id", "-o", tmp_path / "x.zip", "--catalogue", catalogue), "no sample")
-    assert_user_error(run("export", sample_id, "--format", "obj", "-o", tmp_path / "x.obj", "--catalogue", catalogue),
+    assert_user_error(run("export", "no-such-id", "-o", tmp_path / "x.zip", "--catalogue", catalogue,
+                          *backend.cli(catalogue)), "no sample")
+    assert_user_error(run("export", sample_id, "--format", "obj", "-o", tmp_path / "x.obj", "--catalogue", catalogue,
+                          *backend.cli(catalogue)),
                       "--format 'obj'")
     assert_user_error(run("export", sample_id, "-o", tmp_path / "x.zip", "--catalogue", tmp_path / "none"),
                       "no catalogue")
     # A glb carries no height map, so it is never imported; exported from a sample this catalogue holds
     # (its copy, imported above), it is recognised as that sample.
-    assert run("import", tmp_path / "rib.glb", "--catalogue", other).stdout.startswith("exists")
+    assert run("import", tmp_path / "rib.glb", "--catalogue", other, *backend.cli(other)).stdout.startswith("exists")
     assert_user_error(run("import", tmp_path / "rib.glb", "--catalogue", tmp_path / "third"), "not a zip")
-    assert_user_error(run("import", tmp_path / "missing.zip", "--catalogue", other), "not found")
+    assert_user_error(run("import", tmp_path / "missing.zip", "--catalogue", other, *backend.cli(other)), "not found")
     assert not (tmp_path / "x.zip").exists()
 
 
@@ -341,19 +344,18 @@ def test_capture_rig_options_are_checked(tmp_path, args, fragment):
     expect_capture_error(tmp_path, small_capture(tmp_path / "cap"), fragment, *args)
 
 
-def test_gc_removes_unreferenced_blobs_and_keeps_the_samples(tmp_path):
-    from selvedge.catalogue.store import open_catalogue
-
+def test_gc_removes_unreferenced_blobs_and_keeps_the_samples(backend, tmp_path):
     catalogue = tmp_path / "catalogue"
-    result = run("ingest", small_capture(tmp_path / "cap"), "--catalogue", catalogue, "--pixel-size", "0.1")
+    result = run("ingest", small_capture(tmp_path / "cap"), "--catalogue", catalogue, *backend.cli(catalogue),
+                 "--pixel-size", "0.1")
     assert result.returncode == 0, result.stderr
-    store = open_catalogue(catalogue)
+    store = backend.open(catalogue)
     try:
         stray, _ = store.blobs.put_bytes(b"left behind by a crash of an older version")
         kept = {p.name for p in (catalogue / "blobs").rglob("*") if p.is_file()} - {stray}
     finally:
         store.close()
-    result = run("gc", "--catalogue", catalogue)
+    result = run("gc", "--catalogue", catalogue, *backend.cli(catalogue))
     assert result.returncode == 0, result.stderr
     assert "1 unreferenced file(s) removed" in result.stdout
     left = {p.name for p in (catalogue / "blobs").rglob("*") if p.is_file()}

@@ -115,13 +115,12 @@ def test_sigkilled_capture_is_swept_by_the_next_capture(big_capture, small_captu
     assert not (tmp_path / "maps").exists()
 
 
-def _samples(catalogue: Path) -> list[str]:
+def _samples(backend, catalogue: Path) -> list[str]:
     from sqlalchemy import select
 
     from selvedge.catalogue.models import Sample
-    from selvedge.catalogue.store import open_catalogue
 
-    store = open_catalogue(catalogue, create=False)
+    store = backend.open(catalogue, create=False)
     try:
         with store.session() as session:
             return sorted(session.scalars(select(Sample.name)).all())
@@ -130,10 +129,10 @@ def _samples(catalogue: Path) -> list[str]:
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP], ids=lambda s: s.name)
-def test_signal_mid_ingest_reports_what_was_added(big_capture, small_captures, tmp_path, signum):
+def test_signal_mid_ingest_reports_what_was_added(backend, big_capture, small_captures, tmp_path, signum):
     catalogue = tmp_path / "catalogue"
     alpha, beta = small_captures
-    process = start("ingest", alpha, beta, big_capture, "--catalogue", catalogue)
+    process = start("ingest", alpha, beta, big_capture, "--catalogue", catalogue, *backend.cli(catalogue))
     printed: list[str] = []
     reader = threading.Thread(target=lambda: printed.extend(process.stdout), daemon=True)
     reader.start()
@@ -156,4 +155,4 @@ def test_signal_mid_ingest_reports_what_was_added(big_capture, small_captures, t
     pid = str(process.pid)
     assert temporaries(catalogue) == []
     assert [p.name for p in (catalogue / "tmp").iterdir() if f"-{pid}-" in p.name] == []
-    assert len(_samples(catalogue)) == 2
+    assert len(_samples(backend, catalogue)) == 2

@@ -13,7 +13,6 @@ from selvedge.catalogue.ingest import ingest_capture
 from selvedge.catalogue.fields import FIELDS
 from selvedge.catalogue.rows import field_value
 from selvedge.catalogue.metadata import normalise_metadata, parse_fibres
-from selvedge.catalogue.store import open_catalogue
 from selvedge.catalogue.tokens import create_token, verify_token
 from selvedge.errors import InputError
 from selvedge.synth import default_lights, synthesize
@@ -26,7 +25,7 @@ def blob_files(root: Path) -> set[str]:
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
+def built(backend, tmp_path_factory):
     """A catalogue of five synthetic samples with metadata."""
     base = tmp_path_factory.mktemp("catalogue")
     specs = [
@@ -42,7 +41,7 @@ def built(tmp_path_factory):
         ("satin", ["d8c08f"], {"name": "Champagne satin", "fibre": "silk 100%", "weight_gsm": 90,
                                "supplier": "Como", "tags": "eveningwear", "construction": "woven", "structure": "satin"}),
     ]
-    catalogue = open_catalogue(base / "cat")
+    catalogue = backend.open(base / "cat")
     ids = {}
     for k, (kind, colours, meta) in enumerate(specs):
         folder = synthesize(base / f"cap{k}", kind=kind, size=SIZE, colours=colours, seed=k,
@@ -248,9 +247,9 @@ def test_tokens(built):
         assert not verify_token(session, token="")
 
 
-def test_reopen_keeps_everything(built):
+def test_reopen_keeps_everything(backend, built):
     catalogue, ids, _ = built
-    again = open_catalogue(catalogue.root)
+    again = backend.open(catalogue.root)
     try:
         with again.session() as session:
             assert sample_access.get_sample(session, sample_id=ids["Forest rib"]).name == "Forest rib"
@@ -269,8 +268,8 @@ def test_filter_values_use_the_vocabulary(built):
         query(catalogue, colour_family="mauve")
 
 
-def test_given_metadata_overrides_the_capture_under_any_spelling(tmp_path):
-    catalogue = open_catalogue(tmp_path / "cat")
+def test_given_metadata_overrides_the_capture_under_any_spelling(backend, tmp_path):
+    catalogue = backend.open(tmp_path / "cat")
     try:
         folder = synthesize(tmp_path / "rib", kind="rib", size=SIZE, seed=4)  # capture.toml says fibre = merino wool
         sample_id = ingest_capture(catalogue, folder, metadata={"fibres": "cashmere 100%"}).sample_id
@@ -282,7 +281,7 @@ def test_given_metadata_overrides_the_capture_under_any_spelling(tmp_path):
         catalogue.close()
 
 
-def test_head_revision_is_alembics_head_and_new_databases_reach_it(tmp_path):
+def test_head_revision_is_alembics_head_and_new_databases_reach_it(backend, tmp_path):
     from alembic.config import Config
     from alembic.script import ScriptDirectory
 
@@ -291,7 +290,8 @@ def test_head_revision_is_alembics_head_and_new_databases_reach_it(tmp_path):
     config = Config()
     config.set_main_option("script_location", str(MIGRATIONS))
     assert ScriptDirectory.from_config(config).get_heads() == [HEAD_REVISION]
-    catalogue = open_catalogue(tmp_path / "fresh")
+    backend.empty_url(tmp_path / "fresh")  # a database without tables (on SQLite: no file yet)
+    catalogue = backend.open(tmp_path / "fresh")
     try:
         assert schema_revision(catalogue.engine) == HEAD_REVISION
     finally:

@@ -27,7 +27,6 @@ from sqlalchemy import select, text
 from selvedge.catalogue import faults
 from selvedge.catalogue.ingest import ingest_capture
 from selvedge.catalogue.models import Sample, SampleFile
-from selvedge.catalogue.store import open_catalogue
 from selvedge.synth import synthesize
 
 SIZE = (64, 64)
@@ -60,11 +59,11 @@ def relit_copy(capture: Path, target: Path, *, degrees: float = 7.0) -> Path:
     return target
 
 
-def build_seeded(base: Path) -> Seeded:
+def build_seeded(backend, base: Path) -> Seeded:
     """Catalogue with sample A; capture B (A's photographs relit)."""
     capture_a = synthesize(base / "capture-a", kind="jersey", size=SIZE, seed=3)
     capture_b = relit_copy(capture_a, base / "capture-b")
-    catalogue = open_catalogue(base / "catalogue")
+    catalogue = backend.open(base / "catalogue")
     try:
         sample_a = ingest_capture(catalogue, capture_a).sample_id
     finally:
@@ -73,18 +72,18 @@ def build_seeded(base: Path) -> Seeded:
 
 
 @pytest.fixture(scope="module")
-def seeded(tmp_path_factory) -> Seeded:
-    return build_seeded(tmp_path_factory.mktemp("seeded"))
+def seeded(backend, tmp_path_factory) -> Seeded:
+    return build_seeded(backend, tmp_path_factory.mktemp("seeded"))
 
 
 @pytest.fixture
-def root(seeded, tmp_path) -> Path:
-    """A fresh copy of the seeded catalogue for one case."""
-    return Path(shutil.copytree(seeded.root, tmp_path / "catalogue"))
+def root(backend, seeded, tmp_path) -> Path:
+    """A fresh copy of the seeded catalogue (its folder and its database) for one case."""
+    return backend.copy(seeded.root, tmp_path / "catalogue")
 
 
-def ingest_command(root: Path, *folders: Path) -> list[str]:
-    return [str(SELVEDGE), "ingest", "--catalogue", str(root), *map(str, folders)]
+def ingest_command(backend, root: Path, *folders: Path) -> list[str]:
+    return [str(SELVEDGE), "ingest", "--catalogue", str(root), *backend.cli(root), *map(str, folders)]
 
 
 def fault_env(**variables: str) -> dict[str, str]:
@@ -104,12 +103,13 @@ def wait_for(path: Path, process: subprocess.Popen, limit_s: float = 120.0) -> N
         time.sleep(0.005)
 
 
-def assert_whole(root: Path) -> dict[str, set[str]]:
+def assert_whole(backend, root: Path) -> dict[str, set[str]]:
     """Reopen the catalogue and check it is whole; returns each sample's file digests."""
-    catalogue = open_catalogue(root)
+    catalogue = backend.open(root)
     try:
         with catalogue.session() as session:
-            assert session.execute(text("PRAGMA integrity_check")).scalar() == "ok"
+            if not backend.postgresql:  # the file survived the kill (a server's data never was in the process)
+                assert session.execute(text("PRAGMA integrity_check")).scalar() == "ok"
             files: dict[str, set[str]] = {sample_id: set() for sample_id in session.scalars(select(Sample.id))}
             for sample_id, digest in session.execute(select(SampleFile.sample_id, SampleFile.digest)):
                 files[sample_id].add(digest)
@@ -123,25 +123,25 @@ def assert_whole(root: Path) -> dict[str, set[str]]:
     return files
 
 
-def assert_recovers(root: Path, seeded: Seeded, files: dict[str, set[str]], *, b_committed: bool) -> None:
+def assert_recovers(backend, root: Path, seeded: Seeded, files: dict[str, set[str]], *, b_committed: bool) -> None:
     """A is intact, B is in exactly when the kill came after its commit, and B can be ingested now."""
     assert seeded.sample_a in files and len(files) == (2 if b_committed else 1)
-    catalogue = open_catalogue(root)
+    catalogue = backend.open(root)
     try:
         result = ingest_capture(catalogue, seeded.capture_b)
         assert result.created == (len(files) == 1)
     finally:
         catalogue.close()
-    assert len(assert_whole(root)) == 2
+    assert len(assert_whole(backend, root)) == 2
 
 
 @pytest.mark.parametrize("step", INGEST_STEPS)
-def test_kill_at_each_step_of_an_ingest(seeded, root, step):
-    run = subprocess.run(ingest_command(root, seeded.capture_b), env=fault_env(SELVEDGE_FAULT=step),
+def test_kill_at_each_step_of_an_ingest(backend, seeded, root, step):
+    run = subprocess.run(ingest_command(backend, root, seeded.capture_b), env=fault_env(SELVEDGE_FAULT=step),
                          capture_output=True, text=True)
     assert run.returncode == -signal.SIGKILL, run.stderr  # the step was reached, and the kill landed there
-    files = assert_whole(root)
-    assert_recovers(root, seeded, files, b_committed=INGEST_STEPS.index(step) >= FIRST_COMMITTED)
+    files = assert_whole(backend, root)
+    assert_recovers(backend, root, seeded, files, b_committed=INGEST_STEPS.index(step) >= FIRST_COMMITTED)
 
 
 DELETE = """
@@ -149,27 +149,27 @@ import sys
 from pathlib import Path
 from selvedge.catalogue.samples import delete_sample
 from selvedge.catalogue.store import open_catalogue
-delete_sample(open_catalogue(Path(sys.argv[1])), sample_id=sys.argv[2])
+delete_sample(open_catalogue(Path(sys.argv[1]), url=sys.argv[3]), sample_id=sys.argv[2])
 """
 
 
 @pytest.mark.parametrize("step", ["delete-journalled", "delete-committed"])
-def test_kill_during_a_delete(seeded, root, step):
+def test_kill_during_a_delete(backend, seeded, root, step):
     """A delete killed before its commit keeps A whole; after it, the next open collects A's blobs."""
-    catalogue = open_catalogue(root)
+    catalogue = backend.open(root)
     try:
         sample_b = ingest_capture(catalogue, seeded.capture_b).sample_id
     finally:
         catalogue.close()
-    run = subprocess.run([sys.executable, "-c", DELETE, str(root), seeded.sample_a],
+    run = subprocess.run([sys.executable, "-c", DELETE, str(root), seeded.sample_a, backend.url(root)],
                          env=fault_env(SELVEDGE_FAULT=step), capture_output=True, text=True)
     assert run.returncode == -signal.SIGKILL, run.stderr
-    files = assert_whole(root)
+    files = assert_whole(backend, root)
     assert sample_b in files and (seeded.sample_a in files) == (step == "delete-journalled")
 
 
 @pytest.mark.parametrize("seed", range(RANDOM_KILLS))
-def test_kill_at_a_random_moment_of_the_write(seeded, tmp_path, seed):
+def test_kill_at_a_random_moment_of_the_write(backend, seeded, tmp_path, seed):
     """Paused as its write begins, resumed, then killed after a random delay.
 
     When a delay lets the ingest finish first (a fast machine), the case starts again on a fresh
@@ -178,9 +178,9 @@ def test_kill_at_a_random_moment_of_the_write(seeded, tmp_path, seed):
     rng = random.Random(seed)
     limit_s = 0.15
     for attempt in range(6):
-        root = Path(shutil.copytree(seeded.root, tmp_path / f"catalogue-{attempt}"))
-        returncode = kill_after(root, seeded.capture_b, tmp_path / f"pause-{attempt}", rng.uniform(0.0, limit_s))
-        files = assert_whole(root)
+        root = backend.copy(seeded.root, tmp_path / f"catalogue-{attempt}")
+        returncode = kill_after(backend, root, seeded.capture_b, tmp_path / f"pause-{attempt}", rng.uniform(0.0, limit_s))
+        files = assert_whole(backend, root)
         if returncode == -signal.SIGKILL:
             assert seeded.sample_a in files  # B may or may not have been committed
             return
@@ -189,11 +189,11 @@ def test_kill_at_a_random_moment_of_the_write(seeded, tmp_path, seed):
     raise AssertionError("no kill landed inside the write")
 
 
-def kill_after(root: Path, capture: Path, pause: Path, delay_s: float) -> int:
+def kill_after(backend, root: Path, capture: Path, pause: Path, delay_s: float) -> int:
     """Run the ingest paused at the start of its write; resume it, SIGKILL it ``delay_s`` later."""
     pause.mkdir()
     env = fault_env(SELVEDGE_PAUSE=f"store-begin:{pause}")
-    process = subprocess.Popen(ingest_command(root, capture), env=env, stdout=subprocess.DEVNULL,
+    process = subprocess.Popen(ingest_command(backend, root, capture), env=env, stdout=subprocess.DEVNULL,
                                stderr=subprocess.DEVNULL)
     try:
         wait_for(pause / "store-begin.paused", process)

@@ -17,7 +17,6 @@ from sqlalchemy import select
 from selvedge.catalogue import tokens
 from selvedge.catalogue.models import SampleFile
 from selvedge.catalogue.samples import delete_sample, get_sample
-from selvedge.catalogue.store import open_catalogue
 from selvedge.synth import synthesize
 
 from ..server.conftest import start_server, stop_server
@@ -25,14 +24,14 @@ from .test_crash_safety import SIZE, Seeded, assert_whole, build_seeded, fault_e
 
 
 @pytest.fixture
-def seeded(tmp_path) -> Seeded:
-    return build_seeded(tmp_path)
+def seeded(backend, tmp_path) -> Seeded:
+    return build_seeded(backend, tmp_path)
 
 
-def start_paused(root: Path, step: str, pause: Path, *folders: Path) -> subprocess.Popen:
+def start_paused(backend, root: Path, step: str, pause: Path, *folders: Path) -> subprocess.Popen:
     """``selvedge ingest`` of ``folders``, held the first time it reaches ``step``."""
     pause.mkdir(exist_ok=True)
-    process = subprocess.Popen(ingest_command(root, *folders), env=fault_env(SELVEDGE_PAUSE=f"{step}:{pause}"),
+    process = subprocess.Popen(ingest_command(backend, root, *folders), env=fault_env(SELVEDGE_PAUSE=f"{step}:{pause}"),
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     wait_for(pause / f"{step}.paused", process)
     return process
@@ -51,8 +50,8 @@ def added_ids(stdout: str, word: str = "added") -> list[str]:
     return [line.split()[1] for line in stdout.splitlines() if line.startswith(f"{word} ")]
 
 
-def files_of(root: Path, sample_id: str) -> list[SampleFile]:
-    catalogue = open_catalogue(root)
+def files_of(backend, root: Path, sample_id: str) -> list[SampleFile]:
+    catalogue = backend.open(root)
     try:
         with catalogue.session() as session:
             sample = get_sample(session, sample_id=sample_id)
@@ -62,43 +61,43 @@ def files_of(root: Path, sample_id: str) -> list[SampleFile]:
         catalogue.close()
 
 
-def test_delete_while_an_ingest_shares_its_blobs(seeded, tmp_path):
+def test_delete_while_an_ingest_shares_its_blobs(backend, seeded, tmp_path):
     """A is deleted (through the server) while B, sharing A's photographs, waits before its commit.
 
     B holds the shared blobs through its journal; once B is committed, every file of B answers
     200, and A's own blobs are gone.
     """
-    catalogue = open_catalogue(seeded.root)
+    catalogue = backend.open(seeded.root)
     try:
         with catalogue.session() as session:
             token = tokens.create_token(session, name="race")
             a_digests = set(session.scalars(select(SampleFile.digest)))
     finally:
         catalogue.close()
-    server, url = start_server(seeded.root, tmp_path / "server.log")
+    server, url = start_server(seeded.root, tmp_path / "server.log", database_url=backend.url(seeded.root))
     try:
-        ingest = start_paused(seeded.root, "blob-shared", tmp_path / "pause", seeded.capture_b)
+        ingest = start_paused(backend, seeded.root, "blob-shared", tmp_path / "pause", seeded.capture_b)
         with httpx.Client(base_url=url, timeout=30.0) as client:
             deleted = client.delete(f"/api/samples/{seeded.sample_a}", headers={"Authorization": f"Bearer {token}"})
             assert deleted.status_code == 204, deleted.text
             stdout, _ = resume(ingest, "blob-shared", tmp_path / "pause")
             [sample_b] = added_ids(stdout)
             files = client.get(f"/api/samples/{sample_b}").json()["data"]["files"]
-            b_digests = {item.digest for item in files_of(seeded.root, sample_b)}
+            b_digests = {item.digest for item in files_of(backend, seeded.root, sample_b)}
             assert a_digests & b_digests, "B shares blobs with A"
             for role, item in files.items():
                 assert client.get(item["url"]).status_code == 200, role
     finally:
         stop_server(server, tmp_path / "server.log")
-    assert set(assert_whole(seeded.root)) == {sample_b}  # A's own blobs were collected, B's all stayed
+    assert set(assert_whole(backend, seeded.root)) == {sample_b}  # A's own blobs were collected, B's all stayed
 
 
-def test_a_blob_removed_before_the_commit_is_put_back(seeded, tmp_path):
+def test_a_blob_removed_before_the_commit_is_put_back(backend, seeded, tmp_path):
     """Blobs that vanish after B placed them (A deleted, then a collection that missed B's intents)
     are put back by B's commit, which checks its blobs under the write lock."""
     pause = tmp_path / "pause"
-    ingest = start_paused(seeded.root, "blobs-placed", pause, seeded.capture_b)
-    catalogue = open_catalogue(seeded.root)
+    ingest = start_paused(backend, seeded.root, "blobs-placed", pause, seeded.capture_b)
+    catalogue = backend.open(seeded.root)
     try:
         assert delete_sample(catalogue, sample_id=seeded.sample_a)
         intended = set().union(*(journal.digests for journal in catalogue.journals()))
@@ -109,10 +108,10 @@ def test_a_blob_removed_before_the_commit_is_put_back(seeded, tmp_path):
         catalogue.close()
     stdout, _ = resume(ingest, "blobs-placed", pause)
     [sample_b] = added_ids(stdout)
-    assert set(assert_whole(seeded.root)) == {sample_b}
+    assert set(assert_whole(backend, seeded.root)) == {sample_b}
 
 
-def test_same_capture_ingested_twice_at_once(seeded, tmp_path):
+def test_same_capture_ingested_twice_at_once(backend, seeded, tmp_path):
     """Two ingests of one capture, both past the check for it: one adds it, the other finds it.
 
     The first is held with its blobs placed while the second runs to the end; resumed, it meets the
@@ -120,8 +119,8 @@ def test_same_capture_ingested_twice_at_once(seeded, tmp_path):
     """
     other = synthesize(tmp_path / "other", kind="twill", size=SIZE, seed=5)
     pause = tmp_path / "pause"
-    first = start_paused(seeded.root, "blobs-placed", pause, seeded.capture_b, other)
-    second = subprocess.run(ingest_command(seeded.root, seeded.capture_b), env=fault_env(), capture_output=True,
+    first = start_paused(backend, seeded.root, "blobs-placed", pause, seeded.capture_b, other)
+    second = subprocess.run(ingest_command(backend, seeded.root, seeded.capture_b), env=fault_env(), capture_output=True,
                             text=True, timeout=120)
     assert second.returncode == 0 and "error" not in second.stderr, second.stderr
     [winner] = added_ids(second.stdout)
@@ -129,4 +128,4 @@ def test_same_capture_ingested_twice_at_once(seeded, tmp_path):
     assert added_ids(stdout, "exists") == [winner]
     [other_id] = added_ids(stdout)
     assert "1 added, 1 already in" in stdout
-    assert set(assert_whole(seeded.root)) == {seeded.sample_a, winner, other_id}
+    assert set(assert_whole(backend, seeded.root)) == {seeded.sample_a, winner, other_id}

@@ -17,7 +17,6 @@ from selvedge.catalogue import downloads as dl
 from selvedge.catalogue import ingest
 from selvedge.catalogue import samples as sample_access
 from selvedge.catalogue.ingest import ingest_capture
-from selvedge.catalogue.store import open_catalogue
 from selvedge.interchange.catalogue_io import import_material
 from selvedge.interchange.exports import export_package, export_sample
 from selvedge.interchange.formats import FORMATS
@@ -41,10 +40,10 @@ def big_material() -> Material:
 
 
 @pytest.fixture(scope="module")
-def big(tmp_path_factory):
+def big(backend, tmp_path_factory):
     """A catalogue with a large sample stored by the ingest's own code (an import of ready maps)."""
     base = tmp_path_factory.mktemp("big")
-    catalogue = open_catalogue(base / "catalogue")
+    catalogue = backend.open(base / "catalogue")
     sample_id = import_material(catalogue, big_material(), digest="big-twill").sample_id
     yield catalogue, sample_id, base
     catalogue.close()
@@ -136,11 +135,11 @@ def test_listing_and_assembling_read_no_image(big, monkeypatch):
     assert all(size > 1000 for size in sizes.values()) and ("zip", "1k") in sizes
 
 
-def test_files_made_at_ingest_are_the_files_made_later(tmp_path, monkeypatch):
+def test_files_made_at_ingest_are_the_files_made_later(backend, tmp_path, monkeypatch):
     """The ingest's call (download_files) and the lazy path make the same bytes from the same capture."""
     capture = _capture(tmp_path, "twill", 128, seed=3)
-    later = open_catalogue(tmp_path / "later")
-    at_ingest = open_catalogue(tmp_path / "at-ingest")
+    later = backend.open(tmp_path / "later")
+    at_ingest = backend.open(tmp_path / "at-ingest")
     try:
         lazily = ingest_capture(later, capture).sample_id
         assert dl.sample_downloads(later, lazily).current
@@ -163,10 +162,10 @@ def test_files_made_at_ingest_are_the_files_made_later(tmp_path, monkeypatch):
         at_ingest.close()
 
 
-def test_the_ingest_makes_the_download_files(tmp_path):
+def test_the_ingest_makes_the_download_files(backend, tmp_path):
     if "download_files" not in inspect.getsource(ingest):
         pytest.xfail("catalogue/ingest.py does not call selvedge.catalogue.downloads.download_files yet")
-    catalogue = open_catalogue(tmp_path / "catalogue")
+    catalogue = backend.open(tmp_path / "catalogue")
     try:
         sample_id = ingest_capture(catalogue, _capture(tmp_path)).sample_id
         assert dl.MANIFEST_ROLE in _download_roles(catalogue, sample_id)
@@ -174,8 +173,8 @@ def test_the_ingest_makes_the_download_files(tmp_path):
         catalogue.close()
 
 
-def test_an_older_manifest_is_replaced_and_its_blobs_collected(tmp_path, monkeypatch):
-    catalogue = open_catalogue(tmp_path / "catalogue")
+def test_an_older_manifest_is_replaced_and_its_blobs_collected(backend, tmp_path, monkeypatch):
+    catalogue = backend.open(tmp_path / "catalogue")
     try:
         sample_id = ingest_capture(catalogue, _capture(tmp_path)).sample_id
         first = _download_roles(catalogue, sample_id)
@@ -196,8 +195,8 @@ def test_an_older_manifest_is_replaced_and_its_blobs_collected(tmp_path, monkeyp
         catalogue.close()
 
 
-def test_racing_builds_store_one_set_and_a_deleted_sample_none(tmp_path):
-    catalogue = open_catalogue(tmp_path / "catalogue")
+def test_racing_builds_store_one_set_and_a_deleted_sample_none(backend, tmp_path):
+    catalogue = backend.open(tmp_path / "catalogue")
     try:
         sample_id = ingest_capture(catalogue, _capture(tmp_path)).sample_id
         with catalogue.session() as session, session.begin():
@@ -226,7 +225,7 @@ def test_racing_builds_store_one_set_and_a_deleted_sample_none(tmp_path):
         catalogue.close()
 
 
-def test_a_sample_without_a_repeat_exports_its_whole_capture(tmp_path):
+def test_a_sample_without_a_repeat_exports_its_whole_capture(backend, tmp_path):
     """A masked sample has no repeat tile: every format carries the whole capture, with its transparency."""
     rows, cols = 80, 96
     surface = make_surface("jersey", shape=(rows, cols), seed=1)
@@ -238,7 +237,7 @@ def test_a_sample_without_a_repeat_exports_its_whole_capture(tmp_path):
     height[mask == 0] = np.nan
     material = Material(albedo=albedo, normal=normal, height=height, gloss=None, pixel_size_mm=0.05,
                         metadata={"name": "Cut jersey"})
-    catalogue = open_catalogue(tmp_path / "catalogue")
+    catalogue = backend.open(tmp_path / "catalogue")
     try:
         sample_id = import_material(catalogue, material, digest="cut").sample_id
         downloads = dl.sample_downloads(catalogue, sample_id)

@@ -41,8 +41,8 @@ FACET_QUERIES = [
 
 
 @pytest.fixture
-def corpus(tmp_path) -> Iterator:
-    catalogue, samples = build_catalogue(tmp_path / "catalogue")
+def corpus(backend, tmp_path) -> Iterator:
+    catalogue, samples = build_catalogue(tmp_path / "catalogue", url=backend.url(tmp_path / "catalogue"))
     try:
         yield catalogue, [s.id for s in samples]
     finally:

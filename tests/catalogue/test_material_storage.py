@@ -12,7 +12,6 @@ from fastapi.testclient import TestClient
 
 from selvedge.catalogue import samples as sample_access
 from selvedge.catalogue.ingest import ingest_capture
-from selvedge.catalogue.store import open_catalogue
 from selvedge.interchange.catalogue_io import import_material, material_from_sample
 from selvedge.interchange.exports import sample_export
 from selvedge.server.app import create_app
@@ -29,9 +28,9 @@ def _glb_json(data: bytes) -> dict:
 
 
 @pytest.fixture(scope="module")
-def stored(tmp_path_factory):
+def stored(backend, tmp_path_factory):
     base = tmp_path_factory.mktemp("material")
-    catalogue = open_catalogue(base / "cat")
+    catalogue = backend.open(base / "cat")
     twill = synthesize(base / "twill", size=SIZE, noise=0.002, seed=3, **TWILL)
     matte = synthesize(base / "matte", kind="jersey", size=SIZE, noise=0.002, seed=4)
     ids = {"twill": ingest_capture(catalogue, twill).sample_id, "matte": ingest_capture(catalogue, matte).sample_id}
@@ -64,7 +63,7 @@ def test_ingest_fits_and_stores_the_shading(stored):
 
 def test_the_api_shows_the_material_and_documents_it(stored):
     catalogue, ids, _ = stored
-    with TestClient(create_app(Settings(catalogue=catalogue.root))) as client:
+    with TestClient(create_app(Settings(catalogue=catalogue.root, database_url=catalogue.url))) as client:
         body = client.get(f"/api/samples/{ids['twill']}").json()["data"]
         assert body["material"] == _material(catalogue, ids["twill"])
         assert client.get(f"/api/samples/{ids['import']}").json()["data"]["material"] is None

@@ -36,8 +36,9 @@ FAMILIES = {
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    catalogue, samples = build_catalogue(tmp_path_factory.mktemp("relevance") / "catalogue")
+def built(backend, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("relevance") / "catalogue"
+    catalogue, samples = build_catalogue(folder, url=backend.url(folder))
     try:
         yield catalogue, samples
     finally:

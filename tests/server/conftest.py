@@ -58,6 +58,7 @@ class Server:
     ids: dict[str, str]
     work: Path  # scratch space for the tests
     process: subprocess.Popen = field(repr=False)
+    database_url: str = ""  # the catalogue's database (SQLite in root, or a PostgreSQL database)
 
     def auth(self, token: str | None = None) -> dict[str, str]:
         return {"Authorization": f"Bearer {token or self.token}"}
@@ -75,9 +76,9 @@ def _free_port() -> int:
         return sock.getsockname()[1]
 
 
-def _build_catalogue(base: Path) -> tuple[Path, dict[str, Path], dict[str, str], str]:
+def _build_catalogue(base: Path, url: str | None = None) -> tuple[Path, dict[str, Path], dict[str, str], str]:
     root = base / "catalogue"
-    catalogue = open_catalogue(root)
+    catalogue = open_catalogue(root, url=url)
     captures, ids = {}, {}
     try:
         for k, (key, kind, colours, metadata) in enumerate(SAMPLES):
@@ -92,18 +93,21 @@ def _build_catalogue(base: Path) -> tuple[Path, dict[str, Path], dict[str, str],
     return root, captures, ids, token
 
 
-def _command(root: Path, port: int, workers: int = 1) -> list[str]:
-    """``selvedge serve`` as a user runs it."""
+def _command(root: Path, port: int, workers: int = 1, database_url: str | None = None) -> list[str]:
+    """``selvedge serve`` as a user runs it (over a database server with ``--database-url``)."""
     executable = Path(sys.executable).with_name("selvedge")
-    return [str(executable), "serve", "--catalogue", str(root), "--port", str(port), "--workers", str(workers)]
+    database = ["--database-url", database_url] if database_url else []
+    return [str(executable), "serve", "--catalogue", str(root), *database, "--port", str(port),
+            "--workers", str(workers)]
 
 
 def _start(root: Path, port: int, log: Path, extra_env: dict[str, str] | None = None,
-           workers: int = 1) -> subprocess.Popen:
+           workers: int = 1, database_url: str | None = None) -> subprocess.Popen:
     # The upload limits come from the environment, the rest from the command line.
     env = {**os.environ, **LIMITS_ENV, **(extra_env or {})}
     with open(log, "wb") as handle:
-        return subprocess.Popen(_command(root, port, workers), env=env, stdout=handle, stderr=subprocess.STDOUT)
+        return subprocess.Popen(_command(root, port, workers, database_url), env=env, stdout=handle,
+                                stderr=subprocess.STDOUT)
 
 
 def _wait_ready(process: subprocess.Popen, url: str, log: Path, timeout: float = 90.0) -> None:
@@ -140,9 +144,9 @@ def launch(spawn: Callable[[int], subprocess.Popen], log: Path, *, timeout: floa
 
 
 def start_server(root: Path, log: Path, extra_env: dict[str, str] | None = None,
-                 workers: int = 1) -> tuple[subprocess.Popen, str]:
+                 workers: int = 1, database_url: str | None = None) -> tuple[subprocess.Popen, str]:
     """``selvedge serve`` on a free loopback port, answering; returns it and its base URL."""
-    return launch(lambda port: _start(root, port, log, extra_env, workers), log)
+    return launch(lambda port: _start(root, port, log, extra_env, workers, database_url), log)
 
 
 def stop_server(process: subprocess.Popen, log: Path) -> None:
@@ -157,17 +161,18 @@ def stop_server(process: subprocess.Popen, log: Path) -> None:
 
 
 @pytest.fixture(scope="session")
-def server(tmp_path_factory) -> Server:
+def server(backend, tmp_path_factory) -> Server:
     base = tmp_path_factory.mktemp("server")
-    root, captures, ids, token = _build_catalogue(base)
+    database_url = backend.url(base / "catalogue")
+    root, captures, ids, token = _build_catalogue(base, database_url)
     log = base / "server.log"
-    process, url = start_server(root, log)
+    process, url = start_server(root, log, database_url=database_url)
     work = base / "work"
     work.mkdir()
     client = httpx.Client(base_url=url, timeout=30.0)
     try:
         yield Server(url=url, client=client, token=token, root=root, captures=captures, ids=ids, work=work,
-                     process=process)
+                     process=process, database_url=database_url)
     finally:
         client.close()
         stop_server(process, log)

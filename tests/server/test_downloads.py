@@ -12,7 +12,6 @@ import httpx
 import numpy as np
 import pytest
 
-from selvedge.catalogue.store import open_catalogue
 from selvedge.interchange.catalogue_io import import_material
 
 from ..catalogue.test_downloads import big_material
@@ -168,16 +167,16 @@ def test_openapi_documents_the_downloads(server):
 
 
 @pytest.fixture(scope="module")
-def big_server(tmp_path_factory):
+def big_server(backend, tmp_path_factory):
     """A server over a catalogue whose sample is larger than 1k (stored before its downloads were made)."""
     base = tmp_path_factory.mktemp("big-server")
-    catalogue = open_catalogue(base / "catalogue")
+    catalogue = backend.open(base / "catalogue")
     try:
         sample_id = import_material(catalogue, big_material(), digest="big-twill").sample_id
     finally:
         catalogue.close()
     log = base / "server.log"
-    process, url = start_server(base / "catalogue", log)
+    process, url = start_server(base / "catalogue", log, database_url=backend.url(base / "catalogue"))
     client = httpx.Client(base_url=url, timeout=120.0)
     try:
         yield client, sample_id, base / "catalogue" / "blobs"

@@ -12,7 +12,6 @@ from fastapi.testclient import TestClient
 from selvedge.catalogue import tokens
 from selvedge.catalogue.fields import FIELDS, Field
 from selvedge.catalogue.seeding import add_metadata_sample
-from selvedge.catalogue.store import open_catalogue
 from selvedge.catalogue.vocabulary import Term, Vocabulary
 from selvedge.server.app import create_app
 from selvedge.server.settings import Settings
@@ -25,9 +24,9 @@ REGISTRY = FIELDS.with_fields(SEASON)
 
 
 @pytest.fixture(scope="module")
-def client(tmp_path_factory):
+def client(backend, tmp_path_factory):
     root = tmp_path_factory.mktemp("registry") / "catalogue"
-    catalogue = open_catalogue(root, fields=REGISTRY)
+    catalogue = backend.open(root, fields=REGISTRY)
     try:
         with catalogue.session() as session:
             for name, season, colour in (("Lido poplin", "SS27", "f2efe6"), ("Lido twill", "SS27, AW27", "243a6b"),
@@ -38,7 +37,7 @@ def client(tmp_path_factory):
             token = tokens.create_token(session, name="registry test")
     finally:
         catalogue.close()
-    with TestClient(create_app(Settings(catalogue=root), fields=REGISTRY)) as test_client:
+    with TestClient(create_app(Settings(catalogue=root, database_url=backend.url(root)), fields=REGISTRY)) as test_client:
         test_client.headers["Authorization"] = f"Bearer {token}"
         yield test_client
 

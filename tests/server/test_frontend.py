@@ -12,7 +12,7 @@ from .conftest import assert_error, start_server, stop_server
 
 
 @pytest.fixture(scope="module")
-def site(tmp_path_factory):
+def site(backend, tmp_path_factory):
     base = tmp_path_factory.mktemp("site")
     dist = base / "dist"
     (dist / "assets").mkdir(parents=True)
@@ -20,7 +20,8 @@ def site(tmp_path_factory):
     (dist / "assets" / "app.js").write_text("console.log('viewer')")
     log = base / "server.log"
     process, url = start_server(base / "catalogue", log, {
-        "SELVEDGE_WEB_DIST": str(dist), "SELVEDGE_CORS_ORIGINS": "https://viewer.example, https://other.example"})
+        "SELVEDGE_WEB_DIST": str(dist), "SELVEDGE_CORS_ORIGINS": "https://viewer.example, https://other.example"},
+        database_url=backend.url(base / "catalogue"))
     try:
         with httpx.Client(base_url=url, timeout=10) as client:
             yield client

@@ -70,7 +70,8 @@ def test_a_write_becomes_searchable_without_errors(server):
 def test_searches_answer_from_the_previous_index_while_a_rebuild_runs(server):
     gate = server.work / f"gate-{uuid.uuid4().hex}"
     log = server.work / "gated.log"
-    process, url = start_server(server.root, log, extra_env={TEST_GATE_ENV: str(gate)})
+    process, url = start_server(server.root, log, extra_env={TEST_GATE_ENV: str(gate)},
+                                database_url=server.database_url)
     client = httpx.Client(base_url=url, timeout=30.0)
     rib, twill = server.ids["forest_rib"], server.ids["navy_twill"]
     try:

@@ -37,10 +37,11 @@ CHECKS = ("not_a_server_error", "status_code_conformance", "content_type_conform
           "ensure_resource_availability", "ignored_auth")
 
 
-def test_fuzz_finds_no_server_error_and_no_schema_violation(tmp_path):
-    root, _captures, ids, token = _build_catalogue(tmp_path)
+def test_fuzz_finds_no_server_error_and_no_schema_violation(backend, tmp_path):
+    database_url = backend.url(tmp_path / "catalogue")
+    root, _captures, ids, token = _build_catalogue(tmp_path, database_url)
     log = tmp_path / "server.log"
-    process, url = start_server(root, log)
+    process, url = start_server(root, log, database_url=database_url)
     report = tmp_path / "report.json"
     try:
         run = subprocess.run(

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from datetime import datetime, timedelta, timezone
 from pathlib import Path
 
@@ -16,7 +18,7 @@ from sqlalchemy.orm import Session
 
 from selvedge.catalogue import tokens
 from selvedge.catalogue.models import ApiToken
-from selvedge.catalogue.store import HEAD_REVISION, MIGRATIONS, default_url, open_catalogue, schema_revision
+from selvedge.catalogue.store import HEAD_REVISION, MIGRATIONS, schema_revision
 from selvedge.catalogue.tokens import TokenCheck, check_token, create_token
 
 from .conftest import assert_error
@@ -25,13 +27,19 @@ SELVEDGE = Path(sys.executable).with_name("selvedge")
 NOW = datetime(2026, 12, 17, 12, 0, tzinfo=timezone.utc)
 
 
-def session_on(root: Path) -> Session:
+@contextmanager
+def session_on(url: str) -> Iterator[Session]:
     """A plain session on a catalogue's database (no open_catalogue: a server may be using the folder)."""
-    return Session(create_engine(default_url(root)))
+    engine = create_engine(url)
+    try:
+        with Session(engine) as session:
+            yield session
+    finally:
+        engine.dispose()
 
 
-def test_a_token_works_until_its_expiry_and_not_from_then_on(tmp_path):
-    catalogue = open_catalogue(tmp_path / "catalogue")
+def test_a_token_works_until_its_expiry_and_not_from_then_on(backend, tmp_path):
+    catalogue = backend.open(tmp_path / "catalogue")
     try:
         with catalogue.session() as session:
             forever = create_token(session, name="forever", now=NOW)
@@ -59,11 +67,11 @@ def test_a_token_works_until_its_expiry_and_not_from_then_on(tmp_path):
         catalogue.close()
 
 
-def test_tokens_made_before_expiry_existed_never_expire(tmp_path):
+def test_tokens_made_before_expiry_existed_never_expire(backend, tmp_path):
     """A catalogue at revision 0002 (no expires_at column) migrates, and its tokens keep working."""
     root = tmp_path / "catalogue"
     root.mkdir()
-    url = default_url(root)
+    url = backend.empty_url(root)
     config = Config()
     config.set_main_option("script_location", str(MIGRATIONS))
     config.set_main_option("sqlalchemy.url", url)
@@ -74,7 +82,7 @@ def test_tokens_made_before_expiry_existed_never_expire(tmp_path):
         connection.execute(text("INSERT INTO api_tokens (name, digest, created_at) VALUES ('old', :digest, :at)"),
                            {"digest": tokens._digest("slv_an-old-token"), "at": NOW})
     engine.dispose()
-    catalogue = open_catalogue(root)
+    catalogue = backend.open(root)
     try:
         assert schema_revision(catalogue.engine) == HEAD_REVISION
         with catalogue.session() as session:
@@ -84,18 +92,19 @@ def test_tokens_made_before_expiry_existed_never_expire(tmp_path):
         catalogue.close()
 
 
-def test_token_create_takes_expires_days(tmp_path):
+def test_token_create_takes_expires_days(backend, tmp_path):
     root = tmp_path / "catalogue"
+    database = backend.cli(root)
     before = datetime.now(timezone.utc)
     made = subprocess.run([str(SELVEDGE), "token", "create", "--name", "me", "--expires-days", "30",
-                           "--catalogue", str(root)], capture_output=True, text=True, timeout=120)
+                           "--catalogue", str(root), *database], capture_output=True, text=True, timeout=120)
     assert made.returncode == 0, made.stderr
     token = made.stdout.strip()
     assert token.startswith("slv_")
-    plain = subprocess.run([str(SELVEDGE), "token", "create", "--name", "ci", "--catalogue", str(root)],
+    plain = subprocess.run([str(SELVEDGE), "token", "create", "--name", "ci", "--catalogue", str(root), *database],
                            capture_output=True, text=True, timeout=120)
     assert plain.returncode == 0, plain.stderr
-    with session_on(root) as session:
+    with session_on(backend.url(root)) as session:
         rows = {row.name: row for row in session.scalars(select(ApiToken))}
         expires = tokens.as_utc(rows["me"].expires_at)
         assert before + timedelta(days=30) <= expires <= datetime.now(timezone.utc) + timedelta(days=30)
@@ -103,16 +112,17 @@ def test_token_create_takes_expires_days(tmp_path):
         assert check_token(session, token=token) is TokenCheck.VALID
     for bad in ("0", "-3", "nan", "100000"):
         refused = subprocess.run([str(SELVEDGE), "token", "create", "--name", "x", "--expires-days", bad,
-                                  "--catalogue", str(root)], capture_output=True, text=True, timeout=120)
+                                  "--catalogue", str(root), *database], capture_output=True, text=True,
+                                 timeout=120)
         assert refused.returncode == 2, (bad, refused.stdout, refused.stderr)
         assert "--expires-days" in refused.stderr and "Traceback" not in refused.stderr
-    with session_on(root) as session:
+    with session_on(backend.url(root)) as session:
         assert len(session.scalars(select(ApiToken)).all()) == 2  # nothing made by the refused ones
 
 
 def test_the_api_refuses_expired_and_wrong_tokens_with_their_codes(server):
     sample = f"/api/samples/{server.ids['forest_rib']}"
-    with session_on(server.root) as session:
+    with session_on(server.database_url) as session:
         expired = create_token(session, name="expired", expires_days=1, now=datetime.now(timezone.utc) - timedelta(days=2))
         live = create_token(session, name="live", expires_days=30)
 
@@ -139,7 +149,7 @@ def test_the_api_refuses_expired_and_wrong_tokens_with_their_codes(server):
     assert "expiring" in changed.json()["data"]["tags"]
     restored = server.client.patch(sample, json={"tags": ["knitwear", "winter"]}, headers=server.auth(live))
     assert restored.status_code == 200
-    with session_on(server.root) as session:
+    with session_on(server.database_url) as session:
         used = {row.name: row.last_used_at for row in session.scalars(select(ApiToken))}
     assert used["live"] is not None and used["expired"] is None
 

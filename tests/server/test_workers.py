@@ -18,7 +18,7 @@ def _names_found(url: str, word: str) -> list[list[str]]:
 
 def test_two_workers_see_each_others_writes(server):
     log = server.work / "workers.log"
-    process, url = start_server(server.root, log, workers=2)
+    process, url = start_server(server.root, log, workers=2, database_url=server.database_url)
     sample_id = server.ids["forest_rib"]
     try:
         assert all(names == ["Forest rib"] for names in _names_found(url, "forest"))

@@ -275,13 +275,24 @@ def _bucket_counts(index: CatalogueIndex, spec: Field, mask: np.ndarray) -> list
     return counts
 
 
+def _name_ranks(index: CatalogueIndex) -> np.ndarray:
+    """Each position's place in (name, id) order: the tie-break of the colour and weight orders.
+
+    Not the position itself: positions follow the order the database returned the rows in, which no query
+    fixes (PostgreSQL moves a row it updates), so a fresh index and an updated one could break ties apart.
+    """
+    ranks = np.empty(index.size, dtype=np.int64)
+    ranks[index.name_order] = np.arange(index.size)
+    return ranks
+
+
 def _order(index: CatalogueIndex, query: SearchQuery, mask: np.ndarray, ranks: TextMatches | None) -> np.ndarray:
     """Positions of the matching samples in the query's sort order (:func:`applied_sort`)."""
     sort = applied_sort(query)
     if sort == "colour":
         chosen = np.flatnonzero(mask & np.isfinite(index.lab[:, 0]))
         distance = np.sum((index.lab[chosen] - np.asarray(query.colour_lab)) ** 2, axis=1)
-        return chosen[np.lexsort((chosen, distance))]
+        return chosen[np.lexsort((_name_ranks(index)[chosen], distance))]
     if sort == "relevance" and ranks is not None and len(ranks.positions):
         score = np.zeros(index.size)
         score[ranks.positions] = ranks.scores
@@ -295,7 +306,7 @@ def _order(index: CatalogueIndex, query: SearchQuery, mask: np.ndarray, ranks: T
         weights = index.weight[chosen]
         known = np.isfinite(weights)
         key = np.where(known, -weights if sort == "-weight" else weights, 0.0)
-        return chosen[np.lexsort((chosen, key, ~known))]
+        return chosen[np.lexsort((_name_ranks(index)[chosen], key, ~known))]
     order = index.created_order[mask[index.created_order]]
     return order if sort == "created" else order[::-1]
 

@@ -529,6 +529,9 @@ def alembic_config(connection: Connection):
 
     config = Config()
     config.set_main_option("script_location", str(MIGRATIONS))
-    config.set_main_option("sqlalchemy.url", connection.engine.url.render_as_string(hide_password=False))
+    # The option goes through configparser interpolation: a URL's percent-escapes (a password, a socket
+    # folder as ``?host=%2Frun%2F...``) are doubled to stay as they are.
+    url = connection.engine.url.render_as_string(hide_password=False)
+    config.set_main_option("sqlalchemy.url", url.replace("%", "%%"))
     config.attributes["connection"] = connection
     return config

@@ -827,19 +827,20 @@ def generate(seed: int = SEED) -> list[CorpusSample]:
 CREATED = datetime(2025, 1, 6, 9, 0, tzinfo=timezone.utc)
 
 
-def build_catalogue(folder: Path, *, seed: int = SEED):
+def build_catalogue(folder: Path, *, seed: int = SEED, url: str | None = None):
     """Write the corpus to a new catalogue at ``folder`` in one transaction.
 
     Returns
     -------
     (Catalogue, list[CorpusSample])
-        The open catalogue (close it when done) and the samples, their ``id`` set.
+        The open catalogue (close it when done) and the samples, their ``id`` set.  ``url`` is its database
+        (default SQLite in ``folder``).
     """
     from selvedge.catalogue.seeding import add_metadata_sample
     from selvedge.catalogue.store import open_catalogue
 
     samples = generate(seed)
-    catalogue = open_catalogue(Path(folder))
+    catalogue = open_catalogue(Path(folder), url=url)
     try:
         with catalogue.session() as session:
             for sample in samples:
