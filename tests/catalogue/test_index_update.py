@@ -209,3 +209,21 @@ def test_the_cache_updates_and_prepares_each_index_before_swapping_it_in(corpus)
     second = cache.rebuild(catalogue.session)
     assert cache.index is second and second.updates == 1 and second.generation == first.generation + 1
     assert prepared == [(first.generation, 0, False), (second.generation, 1, False)]  # before each swap
+
+
+def test_the_first_sample_of_an_empty_catalogue_is_an_update(backend, tmp_path):
+    """An index of no samples (its descriptor array has no columns) takes a first sample with a surface
+    descriptor by update, as a server started on a new catalogue does at its first ingest."""
+    catalogue = backend.open(tmp_path / "catalogue")
+    try:
+        empty = _index(catalogue)
+        assert empty.size == 0
+        capture = synthesize(tmp_path / "first", kind="jersey", size=(64, 64), colours=["1f2a44"], seed=1,
+                             lights=default_lights(6, slant=45.0))
+        sample_id = ingest_capture(catalogue, capture).sample_id
+        updated, built = _refreshed(catalogue, empty)
+        assert updated.updates == 1 and updated.has_descriptor.tolist() == [True]
+        assert updated.position == {sample_id: 0}
+        _assert_same(updated, built)
+    finally:
+        catalogue.close()

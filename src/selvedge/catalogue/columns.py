@@ -232,7 +232,8 @@ def patch(index: Any, read: dict[str, SampleEntry], changed: set[str]) -> dict[s
         position = {sample_id: k for k, sample_id in enumerate(ids)}
     blobs = [e.descriptor for e in layout.changed]
     width = index.descriptors.shape[1] if index.size else _descriptor_width(blobs)
-    if any(b is not None and len(b) != width * 4 for b in blobs):  # a descriptor of another length: all again
+    # A descriptor of another length, or the first rows of an empty index (its array has no columns): all again.
+    if index.descriptors.shape[1] != width or any(b is not None and len(b) != width * 4 for b in blobs):
         all_blobs = [e.descriptor for e in entries]
         descriptors, has = _descriptor_rows(all_blobs, _descriptor_width(all_blobs))
     else:
@@ -249,8 +250,7 @@ def patch(index: Any, read: dict[str, SampleEntry], changed: set[str]) -> dict[s
         "position": position,
         "single": {facet: _patch_codes(index.single[facet], layout, facet) for facet in single_facets(registry)},
         "multi": {facet: _patch_pairs(index.multi[facet], layout, facet) for facet in multi_facets(registry)},
-        "numbers": {name: _rows(column, layout, np.array([e.numbers.get(name, np.nan) for e in layout.changed], float))
-                    for name, column in index.numbers.items()},
+        "numbers": _patched_numbers(index, layout, entries),
         "lab": _rows(index.lab, layout, np.array([e.lab or nan3 for e in layout.changed], float).reshape(-1, 3)),
         "descriptors": descriptors,
         "has_descriptor": has,
@@ -261,6 +261,15 @@ def patch(index: Any, read: dict[str, SampleEntry], changed: set[str]) -> dict[s
         "name_keys": name_keys,
         **_patched_orders(index, layout, id_array, created, name_keys),
     }
+
+
+def _patched_numbers(index: Any, layout: _Layout, entries: Sequence[SampleEntry]) -> dict[str, np.ndarray]:
+    """The range columns: patched, or whole from ``entries`` where the index had none (an empty index has no
+    range columns, :func:`ranges` reads them off its first entry)."""
+    return {name: _rows(index.numbers[name], layout,
+                        np.array([e.numbers.get(name, np.nan) for e in layout.changed], float))
+            if name in index.numbers else np.array([e.numbers.get(name, np.nan) for e in entries], float)
+            for name in (ranges(index.fields, entries) if entries else index.numbers)}
 
 
 def _patched_orders(index: Any, layout: _Layout, ids: np.ndarray, created: np.ndarray,
