@@ -227,3 +227,22 @@ def test_the_first_sample_of_an_empty_catalogue_is_an_update(backend, tmp_path):
         _assert_same(updated, built)
     finally:
         catalogue.close()
+
+
+def test_deleting_every_sample_is_an_update(backend, tmp_path):
+    """The last samples deleted: the multi-valued facets' pairs all go (the new layout has no rows at all)."""
+    catalogue = backend.open(tmp_path / "catalogue")
+    try:
+        with catalogue.session() as session:
+            ids = [add_metadata_sample(session, {"name": f"Tagged {k}", "tags": "a,b", "fibre": "cotton 100%"},
+                                       colours=["1f2a44"]) for k in range(2)]
+            session.commit()
+        full = _index(catalogue)
+        for sample_id in ids:
+            assert sample_access.delete_sample(catalogue, sample_id=sample_id)
+        updated, built = _refreshed(catalogue, full)
+        assert updated.updates == 1 and updated.size == 0
+        assert all(len(pairs.positions) == 0 for pairs in updated.multi.values())
+        assert catalogue_search.search(None, catalogue_search.parse_query({"tag": ["a"]}), index=updated).total == 0
+    finally:
+        catalogue.close()

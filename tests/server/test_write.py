@@ -129,6 +129,9 @@ def test_upload_edit_search_delete(server, plain_capture, tmp_path):
         # Numbers may come with a unit; text that is no quantity says what to send.
         assert_error(server.client.patch(sample, headers=server.auth(), json={"weight_gsm": "heavy"}), 400,
                      "invalid_value", "weight_gsm")
+        # A NUL character (which PostgreSQL's text refuses) is refused on every database, as bad input.
+        for edit in ({"name": "Nul\u0000name"}, {"supplier": "\u0000"}, {"tags": ["ok", "n\u0000l"]}):
+            assert_error(server.client.patch(sample, headers=server.auth(), json=edit), 400, "invalid_value", "NUL")
         assert_error(server.client.patch(sample, headers=server.auth(), content=b"{not json",
                                          ), 422, "validation_error")
         assert_error(server.client.patch("/api/samples/nope", headers=server.auth(), json={"name": "x"}), 404,

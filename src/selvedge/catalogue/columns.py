@@ -206,7 +206,8 @@ def _patch_pairs(pairs: Pairs, layout: _Layout, facet: str) -> Pairs:
     moved = layout.old_to_new[pairs.positions] if len(pairs.positions) else pairs.positions
     stale = np.zeros(layout.size, bool)
     stale[layout.rows] = True
-    keep = (moved >= 0) & ~stale[np.maximum(moved, 0)] if len(moved) else np.zeros(0, bool)
+    keep = moved >= 0
+    keep[keep] = ~stale[moved[keep]]  # (indexing only kept rows: every row may be gone, ``stale`` then empty)
     amounts = pairs.amounts if pairs.amounts is not None else np.zeros(len(pairs.positions))
     codes = np.concatenate([remap[pairs.codes[keep]] if keep.any() else np.zeros(0, np.int32),
                             np.array([lookup[p[1]] for p in own], np.int32)]).astype(np.int32)

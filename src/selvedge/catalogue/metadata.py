@@ -221,8 +221,11 @@ def parse_fibres(value: Any) -> list[dict[str, Any]]:
 
 
 def _scalar_text(field: str, value: Any) -> str:
-    """Text, or a finite number written as text."""
+    """Text, or a finite number written as text.  A NUL character is refused: PostgreSQL's text cannot hold
+    one (SQLite's can), so a catalogue must not depend on which database it is on to accept it."""
     if isinstance(value, str):
+        if "\x00" in value:
+            raise InputError(f"{field} contains a NUL character (\\u0000); remove it")
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InputError(f"{field} must be text, got {type(value).__name__}")
