@@ -10,14 +10,12 @@ import pytest
 from selvedge.capture.lights import direction_from_tilt_slant
 from selvedge.maps.io import write_png
 
-#: The S3 server fixtures (s3_server, blob_url: each test over the folder and the S3 store).
-pytest_plugins = ["tests.s3server"]
-
 REPO = Path(__file__).resolve().parents[1]
 SHARED_DATA = REPO.parent / "shared" / "data"
 
-#: The ``backend`` fixture (SQLite and a throw-away PostgreSQL server per worker) for catalogue tests.
-pytest_plugins = ["tests.pgserver"]
+#: The ``backend`` fixture (SQLite and a throw-away PostgreSQL server per worker) for catalogue tests, and
+#: the S3 server fixtures (``s3_server``; ``blob_url``: each blob test over the folder and the S3 store).
+pytest_plugins = ["tests.pgserver", "tests.s3server"]
 
 
 @pytest.fixture(scope="session")
