@@ -31,6 +31,8 @@ from pathlib import Path
 import pytest
 from sqlalchemy.engine import make_url
 
+from selvedge.files import pid_alive
+
 #: Where Debian's postgresql-15 puts its binaries (``make install`` installs it when missing).
 PG_BIN = Path(os.environ.get("SELVEDGE_PG_BIN", "/usr/lib/postgresql/15/bin"))
 #: The superuser initdb creates (the tests connect as it; trust authentication over the socket only).
@@ -82,16 +84,6 @@ def _postmaster_pid(data: Path) -> int | None:
         return None
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def sweep_stale(base: Path | None = None) -> None:
     """Stop the servers of, and remove, folders that test runs no longer alive left behind."""
     base = base or Path(tempfile.gettempdir())
@@ -100,10 +92,10 @@ def sweep_stale(base: Path | None = None) -> None:
             owner = int(folder.name[len(_PREFIX):].split("-")[0])
         except ValueError:
             continue
-        if _alive(owner):
+        if pid_alive(owner):
             continue
         postmaster = _postmaster_pid(folder / "data")
-        if postmaster is not None and _alive(postmaster):
+        if postmaster is not None and pid_alive(postmaster):
             with contextlib.suppress(ProcessLookupError, PermissionError):
                 os.kill(postmaster, signal.SIGQUIT)  # PostgreSQL's immediate shutdown
         shutil.rmtree(folder, ignore_errors=True)

@@ -9,13 +9,14 @@ import time
 import psycopg
 import pytest
 
+from selvedge.files import pid_alive
 from tests import pgserver
 
 
 def _gone(pid: int, limit_s: float = 60.0) -> bool:
     deadline = time.monotonic() + limit_s
     while time.monotonic() < deadline:
-        if not pgserver._alive(pid):
+        if not pid_alive(pid):
             return True
         try:  # a zombie of ours is gone for our purpose; the postmaster is not our child, so this is rare
             os.waitpid(pid, os.WNOHANG)
@@ -36,7 +37,7 @@ def server():
 
 def test_a_server_answers_as_an_unprivileged_user_and_stop_removes_everything(server):
     postmaster = pgserver._postmaster_pid(server.data)
-    assert postmaster is not None and pgserver._alive(postmaster)
+    assert postmaster is not None and pid_alive(postmaster)
     owner = os.stat(f"/proc/{postmaster}").st_uid
     assert owner != 0 and (os.geteuid() != 0 or owner == server.user.pw_uid)
     with psycopg.connect(host=str(server.folder), port=pgserver.PORT, user=pgserver.SUPERUSER, dbname="postgres") as db:

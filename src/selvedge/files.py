@@ -78,7 +78,8 @@ def _owner_tag() -> str:
     return f"{_host()}-{os.getpid()}"
 
 
-def _pid_alive(pid: int) -> bool:
+def pid_alive(pid: int) -> bool:
+    """Whether a process ``pid`` runs on this machine (another user's counts)."""
     if pid <= 0:
         return False
     try:
@@ -116,7 +117,7 @@ def sweep_stale(folder: Path) -> int:
         if match is None or match["host"] != host:
             continue
         pid = int(match["pid"])
-        if pid == os.getpid() or _pid_alive(pid):
+        if pid == os.getpid() or pid_alive(pid):
             continue
         try:
             if entry.is_dir(follow_symlinks=False):

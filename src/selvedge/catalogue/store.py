@@ -60,6 +60,7 @@ from selvedge.catalogue.blobs.folder import fsync_dir as _fsync_dir
 from selvedge.catalogue.fields import FIELDS, FieldRegistry
 from selvedge.catalogue.models import CatalogueState, SampleFile
 from selvedge.errors import InputError
+from selvedge.files import pid_alive
 
 __all__ = ["BlobStore", "Catalogue", "hash_file", "lock_writes", "open_catalogue"]
 
@@ -94,16 +95,6 @@ def lock_writes(session: Session) -> None:
     needs, so whatever runs after this is ordered with every other write's commit.
     """
     session.execute(update(CatalogueState).where(CatalogueState.id == 1).values(generation=CatalogueState.generation))
-
-
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def _owner(name: str) -> int | None:
@@ -177,7 +168,7 @@ class JournalEntry:
 
     @property
     def alive(self) -> bool:
-        return self.pid is not None and self.pid > 0 and _pid_alive(self.pid)
+        return self.pid is not None and self.pid > 0 and pid_alive(self.pid)
 
     @property
     def protects(self) -> set[str]:
@@ -327,7 +318,7 @@ class Catalogue:
             pid = _owner(entry.name)
             if entry.name.startswith("journal-"):
                 continue  # journals are the collection's, above
-            dead = pid is not None and not _pid_alive(pid)
+            dead = pid is not None and not pid_alive(pid)
             if dead or (pid is None and entry.name.startswith("blob.") and _older_than(entry, LEGACY_TEMP_AGE_S)):
                 _remove_entry(entry)
 
